@@ -1,0 +1,36 @@
+# The two commands of the README:
+#   make run    the main job on the shipped sample
+#   make test   the whole test suite
+# Both create .venv with the machine's python3 and pip-install the pinned dependencies first.
+SHELL := /bin/bash
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+PACKAGES := $(sort $(dir $(wildcard ros_ws/src/*/setup.py)))
+
+.PHONY: setup run test bench clean
+
+setup: $(STAMP)
+
+$(STAMP): requirements.txt constraints.txt $(wildcard ros_ws/src/*/setup.py)
+	@echo "make: setting up $(VENV) (first time on a fresh machine: about 40 s)"
+	@$(PYTHON) -m venv $(VENV)
+	@$(BIN)/pip install --disable-pip-version-check -r requirements.txt -c constraints.txt \
+		> $(VENV)/pip.log 2>&1 || { cat $(VENV)/pip.log; exit 1; }
+	@$(BIN)/pip install --disable-pip-version-check --no-deps --no-build-isolation \
+		$(foreach p,$(PACKAGES),-e $(p)) >> $(VENV)/pip.log 2>&1 || { cat $(VENV)/pip.log; exit 1; }
+	@touch $@
+
+run: $(STAMP)
+	$(BIN)/arm model info --preset collective_pilot --side left
+	$(BIN)/arm study max-moments --preset thesis_reference -o runs/max_moments
+
+test: $(STAMP)
+	$(BIN)/python -m pytest
+
+bench: $(STAMP)
+	$(BIN)/python bench/bench_model.py
+
+clean:
+	rm -rf $(VENV) runs .pytest_cache
