@@ -1,2 +1,69 @@
-def main():
-    print("arm")
+"""The `arm` command-line tool.
+
+Every subcommand lives in a `cli_<topic>.py` module with a `register(subparsers)` function.
+Errors caused by bad input (model data, logs, bags, graphs) are exceptions of the projects'
+error types; they end as one line `arm: error: ...` on stderr and exit code 2, no traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from arm_model.errors import ArmModelError
+
+from . import cli_model
+
+#: Exit code for bad input (as argparse uses for bad arguments).
+EXIT_BAD_INPUT = 2
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line usage errors (exit 2), like the rest of the tool."""
+
+    def error(self, message: str) -> None:  # noqa: D401 - argparse API
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message} (try '{self.prog} --help')\n")
+
+
+def _input_errors() -> tuple[type[BaseException], ...]:
+    errors: list[type[BaseException]] = [ArmModelError]
+    try:
+        from .errors import ArmBringupError
+    except ImportError:
+        pass
+    else:
+        errors.append(ArmBringupError)
+    try:
+        from .bags.errors import BagError
+    except ImportError:
+        pass
+    else:
+        errors.append(BagError)
+    return tuple(errors)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="arm", description="Pilot-arm impedance pipeline: model, bags, graph.")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND",
+                                parser_class=_Parser)
+    cli_model.register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except _input_errors() as exc:
+        print(f"arm: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        return 130
+    except BrokenPipeError:
+        # Output piped into e.g. `head`: not an error of ours.
+        return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -144,6 +144,8 @@ class JointData:
 
     names: tuple[str, ...]
     descriptions: tuple[str, ...]
+    axes: tuple[str, ...]
+    positive: tuple[str, ...]
     ranges: np.ndarray
 
 
@@ -241,13 +243,16 @@ def load_joints(path: str | Path | None = None) -> JointData:
     items = f.get(doc, "joints", "")
     if not isinstance(items, list) or len(items) != 7:
         raise ModelDataError(str(path), "joints", "expected a list of the 7 joints")
-    names, descriptions, ranges = [], [], []
+    names, descriptions, axes, positive, ranges = [], [], [], [], []
     for i, node in enumerate(items):
         where = f"joints[{i}]"
         names.append(f.text(node, "name", where))
         descriptions.append(f.text(node, "thesis", where))
+        axes.append(f.text(node, "axis", where))
+        positive.append(f.text(node, "positive", where))
         lo, hi = f.vector(node, "range_deg", where, 2)
         if not lo < hi:
             raise ModelDataError(str(path), f"{where}.range_deg", "lower limit must be below upper")
         ranges.append(np.radians([lo, hi]))
-    return JointData(names=tuple(names), descriptions=tuple(descriptions), ranges=np.array(ranges))
+    return JointData(names=tuple(names), descriptions=tuple(descriptions), axes=tuple(axes),
+                     positive=tuple(positive), ranges=np.array(ranges))

@@ -148,15 +148,18 @@ def passive_energy(length: ArrayLike, optimal_length: ArrayLike, peak_force: Arr
     r"""Passive elastic energy :math:`\int_{x_s L_0}^{l} F_0 f_3(s/L_0)\,ds` [J].
 
     The lower limit is the zero of :math:`f_3` (x = 0.22), where the parallel element is slack.
-    Evaluated with 16-point Gauss-Legendre quadrature, exact to rounding for this smooth
-    integrand over the physiological range.
+    Evaluated with composite Gauss-Legendre quadrature (8 equal panels of 16 points), exact to
+    rounding (relative error ~1e-16) for 0 <= x <= 3. A single 16-point rule is not: the
+    integrand has complex poles at |x - 0.22| = 10**0.1, 0.2 from the real axis, and one panel
+    over [0.22, 1.8] is off by 3e-6 relative (its derivative by 2e-4 against F0 f3).
     """
     L0 = np.asarray(optimal_length, dtype=float)
     F0 = np.asarray(peak_force, dtype=float)
     x = np.asarray(length, dtype=float) / L0
     nodes, weights = np.polynomial.legendre.leggauss(16)
-    half = 0.5 * (x - slack_ratio)
-    mid = 0.5 * (x + slack_ratio)
-    s = mid[..., None] + half[..., None] * nodes
-    integral = half * np.sum(weights * f3(s), axis=-1)
+    panels = 8
+    step = (x - slack_ratio) / panels
+    starts = slack_ratio + step[..., None] * np.arange(panels)  # (..., panels)
+    s = starts[..., None] + (0.5 * step)[..., None, None] * (nodes + 1.0)  # (..., panels, 16)
+    integral = 0.5 * step * np.sum(weights * f3(s), axis=(-2, -1))
     return F0 * L0 * integral

@@ -17,23 +17,37 @@
 source: "AAOS 1965 via Norkin & White 2016, Appendix A; mapping to model coordinates in comments"
 joints:
   - name: shoulder_external_rotation
+    axis: "humerus x (its long axis), last of Ry(q2) Rz(q3) Rx(q1)"
+    positive: "external rotation"
     thesis: "1 shoulder internal/external rotation (humerus x)"
     range_deg: [-70, 90]          # internal 70, external 90
   - name: shoulder_extension
+    axis: "trunk y, first of the sequence"
+    positive: "extension: arm from forward (0) down to hanging (+90 deg) and behind"
     thesis: "2 shoulder flexion/extension (y); q2 = +90 deg is the arm hanging"
     range_deg: [-90, 150]         # flexion 180 from hanging -> 90 - 180; extension 60 -> 90 + 60
   - name: shoulder_adduction
+    axis: "z of the trunk frame turned by q2"
+    positive: "adduction (toward the body midline); abduction is negative"
     thesis: "3 shoulder abduction/adduction (z)"
     range_deg: [-80, 45]          # abduction (capped, see above); cross-body adduction 45
   - name: elbow_extension
+    axis: "humerus y through the elbow centre"
+    positive: "extension; 0 = straight, flexion negative"
     thesis: "4 elbow flexion/extension (ulna y about the elbow centre); flexion is negative"
     range_deg: [-150, 0]          # flexion 150
   - name: forearm_pronation
+    axis: "ulna-frame line from the distal ulna (L_f,+d,0) to the radial head (0,-d,0)"
+    positive: "pronation; 0 = palm up (fully supinated)"
     thesis: "5 forearm pronation/supination (radius about the radial-head/distal-ulna axis)"
     range_deg: [0, 170]           # 0 = palm up (supinated 90 from neutral), neutral 90, pronation 80
   - name: wrist_ulnar_deviation
+    axis: "radius z through the wrist centre"
+    positive: "ulnar deviation; radial deviation negative"
     thesis: "6 wrist radial/ulnar deviation (z)"
     range_deg: [-20, 30]          # radial 20, ulnar 30
   - name: wrist_extension
+    axis: "y of the radius frame turned by q6, through the wrist centre"
+    positive: "extension; flexion negative"
     thesis: "7 wrist flexion/extension (y); flexion is negative"
     range_deg: [-80, 70]          # flexion 80, extension 70

@@ -1,0 +1,6 @@
+"""Inverse dynamics and muscle activation of the pilot's arm (thesis 3.4-3.5) and the thesis'
+validation studies (3.6). Every algorithm is a ROS-free numpy module; nodes are thin adapters.
+
+Modules:
+    max_moments: the "maximum isometric joint moments" validation study (thesis 3.6.1).
+"""

@@ -1,0 +1,19 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>arm_dynamics</name>
+  <version>0.1.0</version>
+  <description>Inverse dynamics and muscle activation of the pilot's arm (thesis 3.4-3.5), and the
+    thesis' validation studies (3.6): ROS-free numpy cores plus thin node adapters.</description>
+  <maintainer email="maintainers@pilot-arm-impedance.invalid">Pilot arm impedance maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>arm_model</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>
