@@ -9,7 +9,8 @@ import pytest
 
 from arm_model import ArmModel
 from arm_model.rotations import rot_x, rot_y, rot_z
-from arm_model.urdf import JOINT_EFFORT, JOINT_VELOCITY, rpy_from_rotation, to_urdf
+from arm_model.rotations import rpy_from_matrix as rpy_from_rotation
+from arm_model.urdf import JOINT_EFFORT, JOINT_VELOCITY, to_urdf
 
 S = np.diag([1.0, -1.0, 1.0])
 BODIES = ("trunk", "humerus", "ulna", "radius", "hand")

@@ -12,7 +12,7 @@ import sys
 
 from arm_model.errors import ArmModelError
 
-from . import cli_model
+from . import cli_model, cli_study
 
 #: Exit code for bad input (as argparse uses for bad arguments).
 EXIT_BAD_INPUT = 2
@@ -47,6 +47,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND",
                                 parser_class=_Parser)
     cli_model.register(sub)
+    cli_study.register(sub)
     return parser
 
 

@@ -5,10 +5,14 @@ body weight and stature"), made exact here:
 
 * Segment scale factors :math:`s_h = L_{hum}/0.300`, :math:`s_f = L_{forearm}/0.250`,
   :math:`s_{hand} = L_{hand}/0.100` (reference lengths of thesis Table 4).
-* Every point given in a body frame (centres of mass, muscle attachments) is scaled
-  isotropically by that body's factor; trunk points (muscle origins on the fixed shoulder
-  frame) scale with the humerus. The forearm axis offset (16 mm) scales with :math:`s_f`,
-  also in the hand frame, so that the hand's proximal point stays the radius distal end.
+* Every point given in a body frame (centres of mass, muscle attachments) is scaled by that
+  body's factor; trunk points (muscle origins on the fixed shoulder frame) scale with the
+  humerus. The hand is the exception across its width: its x coordinates scale with
+  :math:`s_{hand}` but its y and z coordinates with the forearm factor :math:`s_f`, like the
+  forearm axis offset (16 mm) they are measured against, so that the hand's proximal point stays
+  the radius distal end and every hand attachment keeps its side of the wrist centre (isotropic
+  hand scaling moved the radial wrist muscles across the wrist centre and flipped their
+  deviation moment for the 68 mm hand of Table 14).
 * Optimal length: :math:`L_0' = L_0 \, l'_{ref} / l_{ref}`, with :math:`l_{ref}` the muscle
   path length in the reference posture q = 0 before and after scaling. Each muscle thus keeps
   its thesis length ratio :math:`x = l/L_0` in the reference posture, i.e. its operating
@@ -91,12 +95,13 @@ def build_parameters(preset: Preset, geometry: Geometry, muscles: MuscleData,
     s_h = seg["humerus"].length / ref["humerus"]
     s_f = seg["radius"].length / ref["forearm"]
     s_hand = seg["hand"].length / ref["hand"]
-    body_scale = np.array([s_h, s_h, s_f, s_f, s_hand])  # trunk follows the humerus
+    # Per body and axis: trunk follows the humerus; the hand's width follows the forearm.
+    body_scale = np.array([[s_h] * 3, [s_h] * 3, [s_f] * 3, [s_f] * 3, [s_hand, s_f, s_f]])
 
     origin = np.array([BODY_INDEX[b] for b in muscles.origin])
     insertion = np.array([BODY_INDEX[b] for b in muscles.insertion])
-    p1 = muscles.p1 * body_scale[origin, None]
-    p2 = muscles.p2 * body_scale[insertion, None]
+    p1 = muscles.p1 * body_scale[origin]
+    p2 = muscles.p2 * body_scale[insertion]
 
     ref_l = np.linalg.norm(
         reference_posture_points(insertion, muscles.p2, ref["humerus"], ref["forearm"])
@@ -115,7 +120,7 @@ def build_parameters(preset: Preset, geometry: Geometry, muscles: MuscleData,
         mass=np.array([seg[b].mass for b in moving]),
         inertia=np.array([seg[b].inertia for b in moving]),
         com=np.array([geometry.centre_of_mass[b] * body_scale[BODY_INDEX[b]] for b in moving]),
-        grip=geometry.grip_point * s_hand,
+        grip=geometry.grip_point * body_scale[HAND],
         joints=joints,
         muscles=muscles,
         muscle_origin=origin,

@@ -24,6 +24,7 @@ from . import dynamics, muscle_law
 from .anthropometry import HAND, ArmParameters, build_parameters
 from .data import load_geometry, load_joints, load_muscles, load_presets
 from .errors import ArmModelError, UnknownPresetError, UnknownSideError
+from .rotations import nearest_rotation
 from .kinematics import ChainGeometry, Frames, angular_bias, angular_jacobian, forward, \
     point_bias, point_hessians, point_jacobians
 
@@ -89,14 +90,15 @@ class ArmModel:
         if rt.shape != (3, 3) or not np.allclose(rt @ rt.T, np.eye(3), atol=1e-9) \
                 or np.linalg.det(rt) < 0:
             raise ArmModelError("trunk_rotation must be a 3x3 rotation matrix")
-        self.trunk_rotation = rt
+        # Exactly orthonormal, so that exports (URDF rpy) describe the same frame to rounding.
+        self.trunk_rotation = nearest_rotation(rt)
         self.gravity = _as_vector(gravity, 3, "gravity")
         left = side == "left"
         # Internally always a right arm; the left arm lives in the mirrored cockpit.
         self._s = MIRROR if left else np.eye(3)
         self._s6 = MIRROR6 if left else np.eye(6)
         self._chain = ChainGeometry.from_parameters(
-            params, self._s @ self.shoulder, self._s @ rt @ self._s)
+            params, self._s @ self.shoulder, self._s @ self.trunk_rotation @ self._s)
         self._gravity_r = self._s @ self.gravity
         self._inertial = dynamics.InertialParameters(params.mass, params.inertia, params.com)
 

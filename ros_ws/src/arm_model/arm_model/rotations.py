@@ -53,15 +53,33 @@ def log_so3(rotation: NDArray[np.float64]) -> NDArray[np.float64]:
 
 
 def rpy_from_matrix(rotation: NDArray[np.float64]) -> tuple[float, float, float]:
-    """URDF roll-pitch-yaw (fixed axes x, y, z: R = Rz(yaw) Ry(pitch) Rx(roll))."""
-    pitch = np.arcsin(np.clip(-rotation[2, 0], -1.0, 1.0))
-    if abs(np.cos(pitch)) > 1e-9:
-        roll = np.arctan2(rotation[2, 1], rotation[2, 2])
-        yaw = np.arctan2(rotation[1, 0], rotation[0, 0])
-    else:  # gimbal lock: put everything in yaw
+    r"""URDF roll, pitch, yaw of a rotation matrix: :math:`R = R_z(y) R_y(p) R_x(r)`.
+
+    Well conditioned everywhere: roll is taken from the last row, then yaw and pitch from
+    :math:`M = R R_x(r)^T = R_z(y) R_y(p)`, whose entries :math:`M_{01} = -\sin y`,
+    :math:`M_{11} = \cos y`, :math:`M_{20} = -\sin p`, :math:`M_{22} = \cos p` determine them
+    without the arcsin loss of accuracy near :math:`p = \pm 90°` (at the gimbal lock itself roll
+    is 0 and yaw takes the whole rotation about z).
+    """
+    r = np.asarray(rotation, dtype=float)
+    if np.hypot(r[2, 1], r[2, 2]) < 1e-300:
         roll = 0.0
-        yaw = np.arctan2(-rotation[0, 1], rotation[1, 1])
-    return float(roll), float(pitch), float(yaw)
+    else:
+        roll = float(np.arctan2(r[2, 1], r[2, 2]))
+    c, s = np.cos(roll), np.sin(roll)
+    # M = R Rx(-roll): column 1 of Rx(-roll) is (0, c, -s), column 2 is (0, s, c).
+    m01 = r[0, 1] * c - r[0, 2] * s
+    m11 = r[1, 1] * c - r[1, 2] * s
+    m22 = r[2, 1] * s + r[2, 2] * c
+    yaw = float(np.arctan2(-m01, m11))
+    pitch = float(np.arctan2(-r[2, 0], m22))
+    return roll, pitch, yaw
+
+
+def nearest_rotation(matrix: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The rotation matrix closest to ``matrix`` in the Frobenius norm (polar decomposition)."""
+    u, _, vt = np.linalg.svd(np.asarray(matrix, dtype=float))
+    return u @ np.diag([1.0, 1.0, np.linalg.det(u @ vt)]) @ vt
 
 
 def matrix_from_rpy(roll: float, pitch: float, yaw: float) -> NDArray[np.float64]:

@@ -107,6 +107,8 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .rotations import rpy_from_matrix
+
 if TYPE_CHECKING:  # pragma: no cover
     from .model import ArmModel
 
@@ -140,30 +142,6 @@ def _vec(values: ArrayLike) -> str:
     return " ".join(fmt(v) for v in np.asarray(values, dtype=float).ravel())
 
 
-def rpy_from_rotation(rotation: ArrayLike) -> tuple[float, float, float]:
-    r"""URDF roll, pitch, yaw of a rotation matrix: :math:`R = R_z(y) R_y(p) R_x(r)`.
-
-    Well conditioned everywhere: roll is taken from the last row, then yaw and pitch from
-    :math:`M = R R_x(r)^T = R_z(y) R_y(p)`, whose entries :math:`M_{01} = -\sin y`,
-    :math:`M_{11} = \cos y`, :math:`M_{20} = -\sin p`, :math:`M_{22} = \cos p` determine them
-    without the arcsin loss of accuracy near :math:`p = \pm 90°` (at the gimbal lock itself roll
-    is 0 and yaw takes the whole rotation about z).
-    """
-    r = np.asarray(rotation, dtype=float)
-    if np.hypot(r[2, 1], r[2, 2]) < 1e-300:
-        roll = 0.0
-    else:
-        roll = float(np.arctan2(r[2, 1], r[2, 2]))
-    c, s = np.cos(roll), np.sin(roll)
-    # M = R Rx(-roll): column 1 of Rx(-roll) is (0, c, -s), column 2 is (0, s, c).
-    m01 = r[0, 1] * c - r[0, 2] * s
-    m11 = r[1, 1] * c - r[1, 2] * s
-    m22 = r[2, 1] * s + r[2, 2] * c
-    yaw = float(np.arctan2(-m01, m11))
-    pitch = float(np.arctan2(-r[2, 0], m22))
-    return roll, pitch, yaw
-
-
 class _Writer:
     """Builds the XML text; mirrors the right-arm geometry for the left arm."""
 
@@ -191,7 +169,7 @@ class _Writer:
         rpy = (0.0, 0.0, 0.0)
         if rotation is not None:
             rot = self.rotation(rotation) if mirror else np.asarray(rotation, dtype=float)
-            rpy = rpy_from_rotation(rot)
+            rpy = rpy_from_matrix(rot)
         return f'{indent}<origin xyz="{_vec(xyz)}" rpy="{_vec(rpy)}"/>'
 
     def link(self, name: str, inertial: tuple | None = None, visuals: list[str] = ()) -> None:
