@@ -7,6 +7,9 @@ A chain exposes, for joint coordinates q (n,) and a task of dimension m:
 * ``task_jacobian(q)`` (m, n): the task velocity per joint velocity;
 * ``task_bias(q, qd)`` (m,): :math:`\dot J \dot q`;
 * ``mass_matrix(q)`` (n, n);
+* ``task_curvature(q, multipliers)`` (n, n): :math:`\sum_k \lambda_k \partial J_{k\cdot}/\partial q`,
+  the constraint part of the Lagrangian's Hessian, which makes the position-level Newton
+  iteration quadratically convergent;
 * ``passive(q)``: gradient (n,) [J/rad] and a positive semi-definite Hessian approximation
   (n, n) of a configuration energy that joins the ergonomic springs (the muscles' passive
   elastic energy for the arm, nothing for a robot).
@@ -42,6 +45,7 @@ class Chain(Protocol):
     def task_error(self, q: NDArray, target) -> NDArray: ...
     def task_jacobian(self, q: NDArray) -> NDArray: ...
     def task_bias(self, q: NDArray, qd: NDArray) -> NDArray: ...
+    def task_curvature(self, q: NDArray, multipliers: NDArray) -> NDArray: ...
     def mass_matrix(self, q: NDArray) -> NDArray: ...
     def passive(self, q: NDArray) -> tuple[NDArray, NDArray]: ...
 
@@ -53,21 +57,24 @@ class ArmHandChain:
         model: The arm.
         passive_muscles: Add the muscles' passive elastic energy
             :math:`\sum_i \int F_{0,i} f_3(l/L_{0,i})\,dl` to the configuration energy
-            (thesis 3.2.1). Its gradient is exact, :math:`L^T F_{passive}`; its Hessian is the
-            Gauss-Newton part :math:`L^T \mathrm{diag}(\partial F_{passive}/\partial l) L`
-            (the curvature term :math:`\sum F \partial^2 l` is dropped: it costs the 25
-            length Hessians and only changes the Newton rate, not the solution).
+            (thesis 3.2.1), with gradient :math:`L^T F_{passive}` and Hessian
+            :math:`L^T \mathrm{diag}(\partial F_{passive}/\partial l) L
+            + \sum_i F_{passive,i}\, \partial^2 l_i/\partial q^2`.
         passive_weight: Scale of that energy (dimensionless).
+        exact_hessian: Keep the curvature term :math:`\sum F \partial^2 l` (quadratic Newton
+            convergence, the 25 length Hessians per iteration); False keeps only the
+            Gauss-Newton part (cheaper iterations, linear convergence in the null space).
     """
 
     ndof = 7
     ntask = 6
 
     def __init__(self, model: ArmModel, passive_muscles: bool = True,
-                 passive_weight: float = 1.0) -> None:
+                 passive_weight: float = 1.0, exact_hessian: bool = True) -> None:
         self.model = model
         self.passive_muscles = passive_muscles
         self.passive_weight = passive_weight
+        self.exact_hessian = exact_hessian
 
     def task_error(self, q, target: Pose):
         p, r = self.model.hand_pose(q)
@@ -79,20 +86,26 @@ class ArmHandChain:
     def task_bias(self, q, qd):
         return self.model.hand_bias(q, qd)
 
+    def task_curvature(self, q, multipliers):
+        return np.einsum("k,kij->ij", multipliers, self.model.hand_jacobian_derivative(q))
+
     def mass_matrix(self, q):
         return self.model.mass_matrix(q)
 
     def passive(self, q):
         if not self.passive_muscles:
             return np.zeros(7), np.zeros((7, 7))
-        geo = self.model.muscle_geometry(q, hessian=False)
+        geo = self.model.muscle_geometry(q, hessian=self.exact_hessian)
         L0, F0 = self.model.params.optimal_length, self.model.params.peak_force
         x = geo.lengths / L0
         force = F0 * muscle_law.f3(x)
         stiffness = F0 * muscle_law.df3(x) / L0
         lt = geo.jacobian.T
+        hess = (lt * stiffness) @ geo.jacobian
+        if self.exact_hessian:
+            hess = hess + np.einsum("n,nij->ij", force, geo.hessian)
         w = self.passive_weight
-        return w * (lt @ force), w * ((lt * np.maximum(stiffness, 0.0)) @ geo.jacobian)
+        return w * (lt @ force), w * hess
 
     def passive_energy(self, q) -> float:
         """The passive muscle energy [J] (for reports and tests)."""
@@ -157,6 +170,15 @@ class PlanarChain:
         w = np.cumsum(qd)
         return np.array([-np.sum(self.lengths * np.cos(th) * w**2),
                          -np.sum(self.lengths * np.sin(th) * w**2)])
+
+    def task_curvature(self, q, multipliers):
+        th = self._absolute(q)
+        n = self.ndof
+        # d2x/dq_i dq_j = -sum_{k >= max(i,j)} L_k cos(theta_k), same with sin for y.
+        cx = np.cumsum((self.lengths * np.cos(th))[::-1])[::-1]
+        cy = np.cumsum((self.lengths * np.sin(th))[::-1])[::-1]
+        idx = np.maximum.outer(np.arange(n), np.arange(n))
+        return -multipliers[0] * cx[idx] - multipliers[1] * cy[idx]
 
     def mass_matrix(self, q):
         n = self.ndof

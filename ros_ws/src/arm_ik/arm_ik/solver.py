@@ -9,11 +9,13 @@ Position (eqs. 3.14-3.15)
     by Newton's method on the KKT system
 
     .. math::
-        \begin{bmatrix} \nabla^2 E + 2 w_q M & J^T \\ J & 0 \end{bmatrix}
+        \begin{bmatrix} \nabla^2 E + 2 w_q M + \textstyle\sum_k \lambda_k \nabla J_k & J^T \\
+        J & 0 \end{bmatrix}
         \begin{Bmatrix} \Delta q \\ \lambda \end{Bmatrix} =
         \begin{Bmatrix} -\nabla E - 2 w_q M (q - q_{prev}) \\ e(q) \end{Bmatrix},
 
-    e the task error (target minus current). M is frozen at :math:`q_{prev}` during one
+    e the task error (target minus current) and :math:`\lambda` the multipliers of the previous
+    iterate (the constraint curvature makes the iteration quadratically convergent). M is frozen at :math:`q_{prev}` during one
     solve, so the objective is well defined. With isotropic linear springs and
     :math:`w_q = 0`, one step from the springs' rest point is the minimum-norm solution
     :math:`J^+ e` (eq. 3.12).
@@ -55,8 +57,8 @@ class IKWeights:
         velocity_weights: Diagonal of R in eq. 3.22 [kg m^2]. The thesis leaves R free ("the
             identity, or an arbitrary diagonal matrix of weights"); None gives 0.01 kg m^2 per
             joint, the order of the arm's mass-matrix entries, so both terms weigh alike.
-        tolerance: Newton stops when the task error is below this [m, rad] and the step below
-            it [rad].
+        tolerance: Newton stops when the task error is below this [m, rad] ...
+        step_tolerance: ... and the Newton step below this [rad].
         max_iterations: Newton iteration limit.
         max_step: Largest Newton step norm [rad] (steps are scaled down to it).
     """
@@ -66,6 +68,7 @@ class IKWeights:
     w_qdd: float = 1.0
     velocity_weights: NDArray[np.float64] | None = None
     tolerance: float = 1e-12
+    step_tolerance: float = 1e-10
     max_iterations: int = 50
     max_step: float = 0.5
 
@@ -116,19 +119,25 @@ class RedundantIK:
         pg, ph = self.chain.passive(q)
         return self.springs.gradient(q) + pg, self.springs.hessian(q) + ph
 
-    def newton_step(self, q: NDArray, target, q_prev: NDArray, mass: NDArray
+    def newton_step(self, q: NDArray, target, q_prev: NDArray, mass: NDArray,
+                    multipliers: NDArray | None = None, w_q: float | None = None
                     ) -> tuple[NDArray, NDArray, NDArray]:
-        """One KKT Newton step at q: returns (dq, multipliers, task error at q)."""
-        w = self.weights.w_q
+        """One KKT Newton step at q with the previous iterate's ``multipliers`` (None: none
+        known, no curvature term): returns (dq, new multipliers, task error at q).
+        ``w_q`` overrides the weight of the distance term (0: pure energy minimum)."""
+        w = self.weights.w_q if w_q is None else w_q
         grad, hess = self.configuration_gradient(q)
         grad = grad + 2.0 * w * mass @ (q - q_prev)
         hess = hess + 2.0 * w * mass
+        if multipliers is not None:
+            hess = hess + self.chain.task_curvature(q, multipliers)
         err = self.chain.task_error(q, target)
         dq, lam = solve_kkt(hess, self.chain.task_jacobian(q), -grad, err)
         return dq, lam, err
 
     def position(self, target, q_start: ArrayLike, q_prev: ArrayLike | None = None,
-                 mass: NDArray | None = None) -> PositionSolution:
+                 mass: NDArray | None = None, multipliers: NDArray | None = None,
+                 w_q: float | None = None) -> PositionSolution:
         """Solve the position level from ``q_start``.
 
         Args:
@@ -136,6 +145,9 @@ class RedundantIK:
             q_start: Initial iterate [rad], shape (n,).
             q_prev: Previous posture of the distance term [rad]; defaults to ``q_start``.
             mass: M to weight the distance term; defaults to M(q_prev).
+            multipliers: Multipliers to start the curvature term with (e.g. the previous
+                sample's); None starts without it.
+            w_q: Override of the distance weight (0 finds the energy minimum itself).
 
         Raises:
             IKConvergenceError: No convergence within ``max_iterations`` (the last task error
@@ -146,8 +158,9 @@ class RedundantIK:
         mass = self.chain.mass_matrix(q_prev) if mass is None else mass
         tol = self.weights.tolerance
         err = self.chain.task_error(q, target)
+        lam = multipliers
         for it in range(1, self.weights.max_iterations + 1):
-            dq, lam, _ = self.newton_step(q, target, q_prev, mass)
+            dq, lam, _ = self.newton_step(q, target, q_prev, mass, lam, w_q)
             norm = np.linalg.norm(dq)
             if norm > self.weights.max_step:
                 dq *= self.weights.max_step / norm
@@ -155,7 +168,7 @@ class RedundantIK:
             err = self.chain.task_error(q, target)
             if not np.all(np.isfinite(q)):
                 break
-            if np.max(np.abs(err)) <= tol and np.max(np.abs(dq)) <= max(tol, 1e-10):
+            if np.max(np.abs(err)) <= tol and np.max(np.abs(dq)) <= self.weights.step_tolerance:
                 return PositionSolution(q, it, err, lam)
         raise IKConvergenceError(
             f"position level did not converge in {self.weights.max_iterations} Newton "

@@ -184,6 +184,16 @@ def angular_bias(frames: Frames, body: int, qd: NDArray[np.float64]) -> NDArray[
     return np.sum(pair * STRICTLY_EARLIER[:, :, None], axis=(0, 1))
 
 
+def angular_jacobian_derivative(frames: Frames, body: int) -> NDArray[np.float64]:
+    r"""d(J_w)/dq of ``body``: D[:, i, j] = d a_i / d q_j = a_j x a_i if joint j comes before
+    joint i along the chain (and both move the body), else 0; shape (3, 7, 7) [1/rad]."""
+    moving = BODY_JOINTS[body]
+    a = frames.axes
+    d = np.cross(a[None, :, :], a[:, None, :])  # d[i, j] = a_j x a_i
+    d = d * (STRICTLY_EARLIER * np.outer(moving, moving))[:, :, None]
+    return d.transpose(2, 0, 1)
+
+
 def point_bias(hessians: NDArray[np.float64], qd: NDArray[np.float64]) -> NDArray[np.float64]:
     r""":math:`\dot J \dot q = \sum_{ij} \partial^2 p/\partial q_i \partial q_j \dot q_i \dot q_j`; shape (n, 3)."""
     return np.einsum("nkij,i,j->nk", hessians, qd, qd)

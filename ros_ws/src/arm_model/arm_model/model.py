@@ -25,8 +25,8 @@ from .anthropometry import HAND, ArmParameters, build_parameters
 from .data import load_geometry, load_joints, load_muscles, load_presets
 from .errors import ArmModelError, UnknownPresetError, UnknownSideError
 from .rotations import nearest_rotation
-from .kinematics import ChainGeometry, Frames, angular_bias, angular_jacobian, forward, \
-    point_bias, point_hessians, point_jacobians
+from .kinematics import ChainGeometry, Frames, angular_bias, angular_jacobian, \
+    angular_jacobian_derivative, forward, point_bias, point_hessians, point_jacobians
 
 #: Standard gravity [m/s^2], world -z.
 GRAVITY = np.array([0.0, 0.0, -9.80665])
@@ -193,6 +193,19 @@ class ArmModel:
         grip, body = self._grip_terms(f)
         lin = point_bias(point_hessians(f, body, grip), qd)[0]
         return self._s6 @ np.concatenate([lin, angular_bias(f, HAND, qd)])
+
+    def hand_jacobian_derivative(self, q: ArrayLike) -> NDArray[np.float64]:
+        """dJ/dq of the hand Jacobian: D[k, i, j] = d J[k, i] / d q_j, shape (6, 7, 7).
+
+        ``D @ qd`` is J-dot. The linear rows are the grip point's Hessian (symmetric in i, j);
+        the angular rows are not symmetric (angular velocity is not the derivative of a
+        coordinate).
+        """
+        f = self.frames(q)
+        grip, body = self._grip_terms(f)
+        d = np.concatenate([point_hessians(f, body, grip)[0],
+                            angular_jacobian_derivative(f, HAND)])
+        return np.einsum("kl,lij->kij", self._s6, d)
 
     # ----------------------------------------------------------------- muscles
     def _attachment_points(self, f: Frames):

@@ -1,0 +1,148 @@
+r"""Cockpit configurations: a lever that rotates about a cockpit-y axis and carries the grip.
+
+A :class:`LeverCockpit` places the shoulder and the trunk of the pilot in the cockpit (world)
+frame and describes the inceptor the hand holds: a pivot, a lever of radius r whose direction at
+lever angle 0 is :math:`u_0`, turning about the world y axis; the lever angle :math:`\theta` is
+positive when the grip rises (for a forward-pointing lever, :math:`\theta` is the angle above
+the horizontal), i.e. a rotation by :math:`-\theta` about +y:
+
+.. math::
+
+    p(\theta) = p_{pivot} + R_y(-\theta)\, r u_0, \qquad R(\theta) = R_y(-\theta) R_0,
+
+    \omega = -\dot\theta\, e_y,\quad v = \omega \times (p - p_{pivot}),\qquad
+    \alpha = -\ddot\theta\, e_y,\quad a = \alpha \times \rho + \omega \times (\omega \times \rho),
+
+with :math:`\rho = p - p_{pivot}` and :math:`R_0` the hand orientation at :math:`\theta = 0`.
+The hand is rigidly fixed to the grip, so these are the imposed hand pose, twist [v; ω] and
+acceleration [a; α] at the grip point, world frame (SPEC sections 4, 9).
+
+Configurations ship as YAML in ``arm_ik/cockpits/`` (``collective``, ``stepper``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from arm_model import ArmModel
+from arm_model.data import _Fields, read_yaml
+from arm_model.errors import ModelDataError
+from arm_model.rotations import rot_y
+
+from .chains import Pose
+
+E_Y = np.array([0.0, 1.0, 0.0])
+
+
+@dataclass(frozen=True)
+class LeverCockpit:
+    """A cockpit with one lever-mounted grip (all SI, world = cockpit frame).
+
+    Attributes:
+        name, description: Identification.
+        side: The arm that holds the grip ("left" or "right").
+        shoulder: Shoulder centre [m], shape (3,).
+        trunk_rotation: Trunk (shoulder frame) orientation, shape (3, 3).
+        pivot: Lever pivot [m], shape (3,).
+        radius: Pivot-to-grip distance [m].
+        direction: Unit lever direction u0 at lever angle 0, shape (3,), in the x-z plane.
+        hand_rotation: Hand orientation R0 at lever angle 0, shape (3, 3).
+        reference_angle: Lever angle at the reference position (50 % for the collective) [rad].
+        travel: Total lever travel [rad] (percent of travel is relative to it).
+    """
+
+    name: str
+    description: str
+    side: str
+    shoulder: NDArray[np.float64]
+    trunk_rotation: NDArray[np.float64]
+    pivot: NDArray[np.float64]
+    radius: float
+    direction: NDArray[np.float64]
+    hand_rotation: NDArray[np.float64]
+    reference_angle: float
+    travel: float
+
+    def place(self, model: ArmModel) -> ArmModel:
+        """The same subject placed in this cockpit (shoulder and trunk)."""
+        return model.placed(self.shoulder, self.trunk_rotation)
+
+    def angle_from_percent(self, percent: NDArray | float) -> NDArray | float:
+        """Lever angle [rad] from percent of travel relative to the reference position."""
+        return self.reference_angle + np.asarray(percent) / 100.0 * self.travel
+
+    def grip_pose(self, angle: float) -> Pose:
+        """Imposed grip position and hand orientation at lever angle ``angle`` [rad]."""
+        rot = rot_y(-angle)
+        return Pose(self.pivot + rot @ (self.radius * self.direction), rot @ self.hand_rotation)
+
+    def grip_twist(self, angle: float, rate: float) -> NDArray[np.float64]:
+        """Imposed hand twist [v; ω] [m/s; rad/s], shape (6,)."""
+        rho = rot_y(-angle) @ (self.radius * self.direction)
+        omega = -rate * E_Y
+        return np.concatenate([np.cross(omega, rho), omega])
+
+    def grip_acceleration(self, angle: float, rate: float, acceleration: float
+                          ) -> NDArray[np.float64]:
+        """Imposed hand acceleration [a; α] [m/s^2; rad/s^2] of the grip point, shape (6,)."""
+        rho = rot_y(-angle) @ (self.radius * self.direction)
+        omega = -rate * E_Y
+        alpha = -acceleration * E_Y
+        return np.concatenate([np.cross(alpha, rho) + np.cross(omega, np.cross(omega, rho)),
+                               alpha])
+
+
+def _frame_from_axes(y_axis: NDArray, z_axis: NDArray) -> NDArray[np.float64]:
+    y = y_axis / np.linalg.norm(y_axis)
+    z = z_axis - y * (y @ z_axis)
+    z /= np.linalg.norm(z)
+    return np.column_stack([np.cross(y, z), y, z])
+
+
+def cockpit_path(name: str) -> Path:
+    return Path(str(resources.files("arm_ik") / "cockpits" / f"{name}.yaml"))
+
+
+def cockpit_names() -> list[str]:
+    folder = Path(str(resources.files("arm_ik") / "cockpits"))
+    return sorted(p.stem for p in folder.glob("*.yaml"))
+
+
+def load_cockpit(name_or_path: str | Path) -> LeverCockpit:
+    """Load a shipped cockpit by name (``collective``, ``stepper``) or a YAML file path.
+
+    YAML fields (units in the names): ``side``, ``shoulder_m``, ``trunk_pitch_deg`` (positive =
+    reclined back), ``pivot_m``, ``radius_m``, ``lever_direction`` (u0), ``reference_angle_deg``,
+    ``travel_deg``, ``hand_y_at_zero`` and ``hand_z_at_zero`` (hand axes at lever angle 0).
+    """
+    path = Path(name_or_path)
+    if path.suffix not in (".yaml", ".yml"):
+        path = cockpit_path(str(name_or_path))
+        if not path.exists():
+            raise ModelDataError(str(name_or_path), "<name>",
+                                 f"unknown cockpit (known: {', '.join(cockpit_names())})")
+    f = _Fields(path)
+    doc = read_yaml(path)
+    side = f.text(doc, "side", "", ("left", "right"))
+    direction = f.vector(doc, "lever_direction", "", 3)
+    if abs(direction[1]) > 1e-12 or np.linalg.norm(direction) == 0:
+        raise ModelDataError(str(path), "lever_direction", "must be a non-zero vector in the x-z plane")
+    return LeverCockpit(
+        name=f.text(doc, "name", ""),
+        description=f.text(doc, "description", ""),
+        side=side,
+        shoulder=f.vector(doc, "shoulder_m", "", 3),
+        trunk_rotation=rot_y(-np.radians(f.number(doc, "trunk_pitch_deg", ""))),
+        pivot=f.vector(doc, "pivot_m", "", 3),
+        radius=f.number(doc, "radius_m", "", positive=True),
+        direction=direction / np.linalg.norm(direction),
+        hand_rotation=_frame_from_axes(f.vector(doc, "hand_y_at_zero", "", 3),
+                                       f.vector(doc, "hand_z_at_zero", "", 3)),
+        reference_angle=np.radians(f.number(doc, "reference_angle_deg", "")),
+        travel=np.radians(f.number(doc, "travel_deg", "", positive=True)),
+    )
