@@ -82,6 +82,7 @@ class LeverIK:
         self._last: IKSample | None = None
         self._last_grip: NDArray | None = None
         self._multipliers: NDArray | None = None
+        self._mass: NDArray | None = None
         p = self.model.params
         # Farthest the grip can be from the shoulder: straight arm, grip offset from the wrist.
         wrist_to_grip = np.linalg.norm(p.grip - np.array([0.0, -p.axis_offset, 0.0]))
@@ -114,6 +115,7 @@ class LeverIK:
                               np.zeros(6), np.zeros(6), np.zeros(6), 0)
         self._last_grip = None
         self._multipliers = None
+        self._mass = None
 
     def _lagrangian_hessian(self, q: NDArray, mass: NDArray) -> NDArray[np.float64]:
         """Hessian of the position-level Lagrangian at a solution (energy, distance, curvature)."""
@@ -137,7 +139,7 @@ class LeverIK:
                     f"sample (limit {self.max_grip_step * 1e3:.1f} mm)")
         self.check_reachable(target)
         first = np.isnan(prev.t)
-        mass_prev = self.chain.mass_matrix(prev.q)
+        mass_prev = self._mass if self._mass is not None else self.chain.mass_matrix(prev.q)
         pos = self.solver.position(target, prev.q, q_prev=prev.q, mass=mass_prev,
                                    multipliers=self._multipliers)
         self._multipliers = pos.multipliers
@@ -164,5 +166,6 @@ class LeverIK:
         qdd, ares = self.solver.acceleration(q, qd, task_acc, qdd_ref, qdd_prev, mass, jac)
         sample = IKSample(t, q, qd, qdd, pos.residual, vres, ares, pos.iterations)
         self._last = sample
+        self._mass = mass
         self._last_grip = target.position
         return sample

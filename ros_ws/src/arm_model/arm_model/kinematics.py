@@ -144,11 +144,19 @@ def forward(geometry: ChainGeometry, q: NDArray[np.float64]) -> Frames:
     return Frames(rotation=rotation, origin=origin, axes=axes, anchors=anchors)
 
 
+def cross(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Cross product over the last axis (size 3) with broadcasting; ``np.cross`` without its
+    per-call axis bookkeeping, which dominates at these small sizes."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
 def _moment_columns(frames: Frames, bodies: NDArray[np.int_],
                     points: NDArray[np.float64]) -> NDArray[np.float64]:
     """c[n, j] = a_j x (p_n - o_j) where joint j moves body[n], else 0; shape (n, 7, 3)."""
     r = points[:, None, :] - frames.anchors[None, :, :]
-    c = np.cross(frames.axes[None, :, :], r)
+    c = cross(frames.axes[None, :, :], r)
     return c * BODY_JOINTS[bodies][:, :, None]
 
 
@@ -163,7 +171,7 @@ def point_hessians(frames: Frames, bodies: NDArray[np.int_],
     """d2p/dq_i dq_j of body-fixed world points; shape (n, 3, 7, 7) [m/rad^2], symmetric in i, j."""
     c = _moment_columns(frames, bodies, points)  # (n, 7, 3)
     # a[n, i, j] = a_j x c[n, i]: correct where j is earlier than (or equal to) i.
-    a = np.cross(frames.axes[None, None, :, :], c[:, :, None, :])
+    a = cross(frames.axes[None, None, :, :], c[:, :, None, :])
     h = np.where(EARLIER_OR_SAME[None, :, :, None], a, a.transpose(0, 2, 1, 3))
     h = h * BODY_JOINTS[bodies][:, None, :, None]  # joint j must move the body too
     return h.transpose(0, 3, 1, 2)
@@ -180,7 +188,7 @@ def angular_bias(frames: Frames, body: int, qd: NDArray[np.float64]) -> NDArray[
     :math:`\sum_{e<l} (a_e \times a_l)\,\dot q_e \dot q_l` over the joints moving the body.
     """
     w = frames.axes * (BODY_JOINTS[body] * qd)[:, None]  # (7, 3) a_j qd_j
-    pair = np.cross(w[None, :, :], w[:, None, :])  # pair[l, e] = a_e qd_e x a_l qd_l
+    pair = cross(w[None, :, :], w[:, None, :])  # pair[l, e] = a_e qd_e x a_l qd_l
     return np.sum(pair * STRICTLY_EARLIER[:, :, None], axis=(0, 1))
 
 
@@ -189,7 +197,7 @@ def angular_jacobian_derivative(frames: Frames, body: int) -> NDArray[np.float64
     joint i along the chain (and both move the body), else 0; shape (3, 7, 7) [1/rad]."""
     moving = BODY_JOINTS[body]
     a = frames.axes
-    d = np.cross(a[None, :, :], a[:, None, :])  # d[i, j] = a_j x a_i
+    d = cross(a[None, :, :], a[:, None, :])  # d[i, j] = a_j x a_i
     d = d * (STRICTLY_EARLIER * np.outer(moving, moving))[:, :, None]
     return d.transpose(2, 0, 1)
 

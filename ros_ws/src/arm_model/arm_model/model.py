@@ -101,6 +101,7 @@ class ArmModel:
             params, self._s @ self.shoulder, self._s @ self.trunk_rotation @ self._s)
         self._gravity_r = self._s @ self.gravity
         self._inertial = dynamics.InertialParameters(params.mass, params.inertia, params.com)
+        self._frames_cache: dict[bytes, Frames] = {}
 
     # ----------------------------------------------------------------- construction
     @classmethod
@@ -156,8 +157,20 @@ class ArmModel:
 
     # ----------------------------------------------------------------- kinematics
     def frames(self, q: ArrayLike) -> Frames:
-        """Body poses and joint axes in the *internal right-arm* world (mirrored for the left)."""
-        return forward(self._chain, _as_vector(q, 7, "q"))
+        """Body poses and joint axes in the *internal right-arm* world (mirrored for the left).
+
+        The last few results are memoised by the exact bytes of q: the solvers evaluate pose,
+        Jacobians, muscles and mass matrix at the same q in turn, and Frames is immutable.
+        """
+        q = _as_vector(q, 7, "q")
+        key = q.tobytes()
+        cached = self._frames_cache.get(key)
+        if cached is None:
+            cached = forward(self._chain, q)
+            if len(self._frames_cache) >= 8:
+                self._frames_cache.pop(next(iter(self._frames_cache)))
+            self._frames_cache[key] = cached
+        return cached
 
     def _world_pose(self, position, rotation):
         return self._s @ position, self._s @ rotation @ self._s
