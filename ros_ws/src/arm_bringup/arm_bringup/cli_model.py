@@ -29,6 +29,15 @@ def register(subparsers) -> None:
     _add_model_args(info)
     info.set_defaults(func=cmd_model_info)
 
+    posture = model_sub.add_parser(
+        "posture", help="the IK posture holding a cockpit's grip (joint angles, muscle l/L0)")
+    _add_model_args(posture)
+    posture.add_argument("--cockpit", default="collective",
+                         help="cockpit name (collective, stepper) or YAML file")
+    posture.add_argument("--percent", type=float, default=0.0,
+                         help="lever position in percent of travel from the reference (default 0)")
+    posture.set_defaults(func=cmd_model_posture, side=None)
+
     urdf = subparsers.add_parser("urdf", help="write the URDF of a preset")
     _add_model_args(urdf)
     urdf.add_argument("-o", "--output", type=Path, help="output file (default: stdout)")
@@ -80,6 +89,45 @@ def describe(model: ArmModel) -> str:
 
 def cmd_model_info(args: argparse.Namespace) -> int:
     print(describe(ArmModel.preset(args.preset, args.side)))
+    return 0
+
+
+#: Nominal guess of the arm at the grip: upper arm alongside the trunk, elbow bent, forearm neutral.
+NOMINAL_GUESS = np.radians([-30.0, 88.0, -20.0, -30.0, 50.0, 20.0, 0.0])
+
+
+def initial_posture(preset: str, cockpit_name: str, percent: float = 0.0):
+    """(model placed in the cockpit, cockpit, posture q) at ``percent`` of lever travel."""
+    from arm_ik.cockpit import load_cockpit
+    from arm_ik.tracker import LeverIK
+
+    cockpit = load_cockpit(cockpit_name)
+    ik = LeverIK(ArmModel.preset(preset, cockpit.side), cockpit)
+    q = ik.initial_posture(cockpit.angle_from_percent(percent), NOMINAL_GUESS)
+    return ik.model, cockpit, q
+
+
+def describe_posture(model: ArmModel, cockpit, q, percent: float) -> str:
+    grip, _ = model.hand_pose(q)
+    lines = [f"Posture of {model.name} ({model.side} arm) holding the {cockpit.name} grip at "
+             f"{percent:+g} % of travel (lever {np.degrees(cockpit.angle_from_percent(percent)):.2f}"
+             f" deg), the minimum of the ergonomic springs plus the muscles' passive energy",
+             f"  grip point {grip[0]:+.4f} {grip[1]:+.4f} {grip[2]:+.4f} m from the shoulder; "
+             f"pivot {cockpit.pivot[0]:+.3f} {cockpit.pivot[1]:+.3f} {cockpit.pivot[2]:+.3f} m",
+             "", f"  {'joint':<27} {'q deg':>8}   range"]
+    for i, name in enumerate(model.joint_names):
+        lo, hi = np.degrees(model.joint_limits[i])
+        lines.append(f"  {name:<27} {np.degrees(q[i]):>8.2f}   {lo:.0f} .. {hi:.0f}")
+    ratio = model.muscle_lengths(q) / model.optimal_lengths
+    lines += ["", f"  {'#':>2} {'muscle':<31} {'l/L0':>6}"]
+    for i, name in enumerate(model.muscle_names):
+        lines.append(f"  {i + 1:>2} {name:<31} {ratio[i]:>6.3f}")
+    return "\n".join(lines)
+
+
+def cmd_model_posture(args: argparse.Namespace) -> int:
+    model, cockpit, q = initial_posture(args.preset, args.cockpit, args.percent)
+    print(describe_posture(model, cockpit, q, args.percent))
     return 0
 
 

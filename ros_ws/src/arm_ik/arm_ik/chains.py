@@ -51,7 +51,7 @@ class Chain(Protocol):
 
 
 class ArmHandChain:
-    """The 7-DOF arm with the hand pose (6 coordinates at the grip point) imposed.
+    r"""The 7-DOF arm with the hand pose (6 coordinates at the grip point) imposed.
 
     Args:
         model: The arm.
