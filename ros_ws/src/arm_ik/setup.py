@@ -17,4 +17,5 @@ setup(
     maintainer_email="maintainers@pilot-arm-impedance.invalid",
     description="Redundant inverse kinematics of the pilot's arm (thesis chapter 3).",
     license="Apache-2.0",
+    entry_points={"console_scripts": ["ik_node = arm_ik.node:main"]},
 )
