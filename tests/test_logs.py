@@ -10,6 +10,7 @@ import pytest
 from scipy import signal
 
 from arm_bringup import logs
+from arm_bringup.cdr import CdrLayoutError, canonical
 from arm_bringup.errors import ArmBringupError, LogFormatError, ParameterError
 from arm_bringup.logs import (CausalCollectiveFilter, CausalLowPass, butterworth_gain,
                               butterworth_sos, import_log, preprocess, read_log,
@@ -442,17 +443,18 @@ def test_joint_trajectory_round_trip():
     data = cm.serialize_collective(*vars(sample).values())
     back = deserialize_message(data, JointTrajectory)
     assert back == msg
-    assert cm.zero_padding(serialize_message(back)) == data      # bytes -> msg -> same bytes
+    assert canonical(serialize_message(back), JointTrajectory) == data  # bytes -> msg -> bytes
     assert cm.deserialize_collective(data) == sample              # exact floats and stamp
     # rclpy's own bytes differ from ours only in padding (which rclpy leaves uninitialised)
+    # and in the tail after the last field, which we cut
     raw = serialize_message(msg)
-    assert len(raw) == len(data)
-    differing = [i for i in range(len(raw)) if raw[i] != data[i]]
+    assert len(raw) - 8 < len(data) <= len(raw)
+    differing = [i for i in range(len(data)) if raw[i] != data[i]]
     assert all(data[i] == 0 for i in differing)
     assert deserialize_message(raw, JointTrajectory) == back
 
 
-def test_zero_padding_keeps_any_joint_trajectory():
+def test_canonical_bytes_keep_any_joint_trajectory():
     from builtin_interfaces.msg import Duration
     from rclpy.serialization import deserialize_message, serialize_message
     from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
@@ -465,11 +467,11 @@ def test_zero_padding_keeps_any_joint_trajectory():
     msg.points = [JointTrajectoryPoint(positions=[0.3, 0.4], accelerations=[0.2], effort=[1.0]),
                   JointTrajectoryPoint(velocities=[0.1], time_from_start=Duration(sec=3,
                                                                                    nanosec=9))]
-    data = cm.zero_padding(serialize_message(msg))
+    data = canonical(serialize_message(msg), JointTrajectory)
     assert deserialize_message(data, JointTrajectory) == msg
-    assert cm.zero_padding(data) == data
-    with pytest.raises(cm.CollectiveMessageError, match="truncated CDR"):
-        cm.zero_padding(data[:30])
+    assert canonical(data, JointTrajectory) == data
+    with pytest.raises(CdrLayoutError, match="truncated"):
+        canonical(data[:30], JointTrajectory)
 
 
 def test_trace_messages_round_trip_exactly():

@@ -19,6 +19,7 @@ setup(
     entry_points={
         "console_scripts": [
             "arm = arm_bringup.cli:main",
+            "arm_recorder = arm_bringup.recorder:main",
         ],
     },
 )

@@ -12,7 +12,7 @@ import sys
 
 from arm_model.errors import ArmModelError
 
-from . import cli_model, cli_study
+from . import cli_bag, cli_model, cli_process, cli_study
 
 #: Exit code for bad input (as argparse uses for bad arguments).
 EXIT_BAD_INPUT = 2
@@ -48,6 +48,8 @@ def build_parser() -> argparse.ArgumentParser:
                                 parser_class=_Parser)
     cli_model.register(sub)
     cli_study.register(sub)
+    cli_process.register(sub)
+    cli_bag.register(sub)
     return parser
 
 

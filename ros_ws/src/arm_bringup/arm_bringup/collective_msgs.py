@@ -11,21 +11,21 @@ The message for one sample of a :class:`~arm_bringup.logs.CollectiveTrace`:
 Serialization is CDR through ``rclpy.serialization`` (the bytes a publisher sends and rosbag2
 stores). rclpy (Fast CDR) leaves the alignment padding bytes, and the tail it pads the buffer
 with, uninitialised: two serializations of one message can differ in those bytes (and they can
-carry stale memory). :func:`serialize_collective` therefore zeroes them (:func:`zero_padding`), so
-the bytes are a function of the sample alone: an import is reproducible byte for byte. Readers
-never look at padding, so the bytes decode exactly as rclpy's own.
+carry stale memory). :func:`serialize_collective` therefore writes canonical bytes
+(:func:`arm_bringup.cdr.canonical`: padding zeroed, tail cut), so the bytes are a function of
+the sample alone: an import is reproducible byte for byte, and decodes exactly as rclpy's own.
 """
 
 from __future__ import annotations
 
-import struct
 from dataclasses import dataclass
 from typing import Iterable, Iterator
 
 import numpy as np
-from rclpy.serialization import deserialize_message, serialize_message
+from rclpy.serialization import deserialize_message
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
+from . import cdr
 from .errors import CollectiveMessageError
 from .logs import CollectiveTrace
 
@@ -35,7 +35,7 @@ JOINT_NAME = "collective"
 
 __all__ = ["JOINT_NAME", "MSG_TYPE", "TOPIC", "CollectiveSample", "deserialize_collective",
            "from_joint_trajectory", "samples_to_trace", "serialize_collective",
-           "to_joint_trajectory", "trace_messages", "zero_padding"]
+           "to_joint_trajectory", "trace_messages"]
 
 _NS = 1_000_000_000
 
@@ -82,59 +82,9 @@ def from_joint_trajectory(msg: JointTrajectory) -> CollectiveSample:
                             rate=float(p.velocities[0]), acceleration=float(p.accelerations[0]))
 
 
-def zero_padding(data: bytes) -> bytes:
-    """Serialized JointTrajectory (little-endian plain CDR) with its padding bytes set to 0.
-
-    Walks the layout of trajectory_msgs/JointTrajectory (header: Time, string frame_id;
-    string[] joint_names; JointTrajectoryPoint[]: 4 float64[] and a Duration), zeroing the
-    alignment gaps (relative to the 4-byte encapsulation header) and the trailing bytes after the
-    last field. Raises CollectiveMessageError if the bytes are not such a message.
-    """
-    buf = bytearray(data)
-    if len(buf) < 4 or bytes(buf[:2]) != b"\x00\x01":
-        raise CollectiveMessageError(f"{TOPIC}: not little-endian plain CDR")
-    pos = 4
-
-    def align(n: int) -> None:
-        nonlocal pos
-        end = pos + (-(pos - 4)) % n
-        buf[pos:end] = bytes(end - pos)
-        pos = end
-
-    def u32() -> int:
-        nonlocal pos
-        align(4)
-        if pos + 4 > len(buf):
-            raise CollectiveMessageError(f"{TOPIC}: truncated CDR ({len(buf)} bytes)")
-        (value,) = struct.unpack_from("<I", buf, pos)
-        pos += 4
-        return value
-
-    def skip(n: int) -> None:
-        nonlocal pos
-        pos += n
-        if pos > len(buf):
-            raise CollectiveMessageError(f"{TOPIC}: truncated CDR ({len(buf)} bytes)")
-
-    u32(), u32()                          # header.stamp sec, nanosec
-    skip(u32())                           # header.frame_id (length includes the NUL)
-    for _ in range(u32()):                # joint_names
-        skip(u32())
-    for _ in range(u32()):                # points
-        for _field in range(4):           # positions, velocities, accelerations, effort
-            n = u32()
-            if n:
-                align(8)
-                skip(8 * n)
-        u32(), u32()                      # time_from_start sec, nanosec
-    buf[pos:] = bytes(len(buf) - pos)
-    return bytes(buf)
-
-
 def serialize_collective(stamp_ns: int, angle: float, rate: float, acceleration: float) -> bytes:
     """CDR bytes of :func:`to_joint_trajectory` (rclpy serialization, padding zeroed)."""
-    return zero_padding(serialize_message(to_joint_trajectory(stamp_ns, angle, rate,
-                                                              acceleration)))
+    return cdr.serialize(to_joint_trajectory(stamp_ns, angle, rate, acceleration))
 
 
 def deserialize_collective(data: bytes) -> CollectiveSample:

@@ -1,0 +1,57 @@
+"""``ros2 bag info``-style text (rosbag2_py's format_bag_meta_data, Jazzy)."""
+
+from __future__ import annotations
+
+import time
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from .reader import BagReader
+
+INDENT = " " * 19
+
+
+def format_file_size(size: int) -> str:
+    units = ["B", "KiB", "MiB", "GiB", "TiB"]
+    value, index = float(size), 0
+    while value >= 1024 and index < 4:
+        value /= 1024
+        index += 1
+    return f"{value:.0f} {units[index]}" if index == 0 else f"{value:.1f} {units[index]}"
+
+
+def format_seconds(ns: int) -> str:
+    return f"{ns // 1_000_000_000}.{ns % 1_000_000_000:09d}"
+
+
+def format_time_point(ns: int) -> str:
+    local = time.localtime(ns // 1_000_000_000)
+    date = time.strftime("%b %e %Y", local)
+    clock = time.strftime("%H:%M:%S", local)
+    return f"{date} {clock}.{ns % 1_000_000_000:09d} ({format_seconds(ns)})"
+
+
+def format_info(bag: "BagReader") -> str:
+    start = bag.start_ns if bag.start_ns is not None else 0
+    duration = bag.duration_ns
+    files = [p.name for p in bag.files]
+    lines = ["", "Files:             " + (files[0] if files else "")]
+    lines += [INDENT + f for f in files[1:]]
+    lines += [
+        "Bag size:          " + format_file_size(bag.size_bytes),
+        "Storage id:        mcap",
+        "ROS Distro:        " + (bag.ros_distro or "unknown"),
+        "Duration:          " + format_seconds(duration) + "s",
+        "Start:             " + format_time_point(start),
+        "End:               " + format_time_point(start + duration),
+        "Messages:          " + str(bag.message_count),
+    ]
+    topic_lines = [f"Topic: {t.name} | Type: {t.type} | Count: {t.count} | "
+                   f"Serialization Format: {t.serialization_format}" for t in bag.topics]
+    if topic_lines:
+        lines.append("Topic information: " + topic_lines[0])
+        lines += [INDENT + line for line in topic_lines[1:]]
+    else:
+        lines.append("Topic information: ")
+    lines += ["Service:           0", "Service information: "]
+    return "\n".join(lines) + "\n"
