@@ -59,9 +59,10 @@ class IKWeights:
             joint, the order of the arm's mass-matrix entries, so both terms weigh alike.
         tolerance: Newton stops when the task error is below this [m, rad] ...
         step_tolerance: ... and the Newton step below this [rad]. With the constraint
-            curvature the iteration converges quadratically, so a last step of 1e-7 rad leaves
-            an optimality error of the order of its square (the constraint itself is held to
-            ``tolerance`` regardless).
+            curvature the iteration converges quadratically (measured on the collective:
+            next step <= 10 x square of the last), so a last step of 1e-6 rad leaves an
+            optimality error of about 1e-11 rad in the null space; the constraint itself is
+            held to ``tolerance`` regardless.
         max_iterations: Newton iteration limit.
         max_step: Largest Newton step norm [rad] (steps are scaled down to it).
     """
@@ -71,7 +72,7 @@ class IKWeights:
     w_qdd: float = 1.0
     velocity_weights: NDArray[np.float64] | None = None
     tolerance: float = 1e-12
-    step_tolerance: float = 1e-7
+    step_tolerance: float = 1e-6
     max_iterations: int = 50
     max_step: float = 0.5
 

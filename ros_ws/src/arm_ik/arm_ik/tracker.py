@@ -117,12 +117,11 @@ class LeverIK:
         self._multipliers = None
         self._mass = None
 
-    def _lagrangian_hessian(self, q: NDArray, mass: NDArray) -> NDArray[np.float64]:
+    def _lagrangian_hessian(self, q: NDArray, mass: NDArray, multipliers: NDArray
+                            ) -> NDArray[np.float64]:
         """Hessian of the position-level Lagrangian at a solution (energy, distance, curvature)."""
         _, hess = self.solver.configuration_gradient(q)
-        hess = hess + 2.0 * self.solver.weights.w_q * mass
-        if self._multipliers is not None:
-            hess = hess + self.chain.task_curvature(q, self._multipliers)
+        hess = hess + 2.0 * self.solver.weights.w_q * mass + self.chain.task_curvature(q, multipliers)
         return 0.5 * (hess + hess.T)
 
     def step(self, t: float, angle: float, rate: float, acceleration: float) -> IKSample:
@@ -139,20 +138,23 @@ class LeverIK:
                     f"sample (limit {self.max_grip_step * 1e3:.1f} mm)")
         self.check_reachable(target)
         first = np.isnan(prev.t)
-        mass_prev = self._mass if self._mass is not None else self.chain.mass_matrix(prev.q)
-        pos = self.solver.position(target, prev.q, q_prev=prev.q, mass=mass_prev,
-                                   multipliers=self._multipliers)
-        self._multipliers = pos.multipliers
-        q = pos.q
-        mass = self.chain.mass_matrix(q)
-        jac = self.chain.task_jacobian(q)
         h = None if first else t - prev.t
         if h is not None and not h > 0:
             raise ValueError(f"sample times must increase (t = {t!r} after {prev.t!r})")
+        mass_prev = self._mass if self._mass is not None else self.chain.mass_matrix(prev.q)
+        # Start Newton from the Taylor prediction of the posture: the objective (anchored at
+        # q_prev) is unchanged, but the first step is then O(h^3) small and one iteration
+        # usually meets the stopping rule.
+        q_start = prev.q if first else prev.q + h * prev.qd + (0.5 * h * h) * prev.qdd
+        pos = self.solver.position(target, q_start, q_prev=prev.q, mass=mass_prev,
+                                   multipliers=self._multipliers)
+        q = pos.q
+        mass = self.chain.mass_matrix(q)
+        jac = self.chain.task_jacobian(q)
         twist = self.cockpit.grip_twist(angle, rate)
         task_acc = self.cockpit.grip_acceleration(angle, rate, acceleration)
         if first:
-            hess = self._lagrangian_hessian(q, mass)
+            hess = self._lagrangian_hessian(q, mass, pos.multipliers)
             qd_ref, _ = solve_kkt(hess, jac, np.zeros(7), twist)
             qd_prev = qd_ref
         else:
@@ -167,5 +169,6 @@ class LeverIK:
         sample = IKSample(t, q, qd, qdd, pos.residual, vres, ares, pos.iterations)
         self._last = sample
         self._mass = mass
+        self._multipliers = pos.multipliers
         self._last_grip = target.position
         return sample

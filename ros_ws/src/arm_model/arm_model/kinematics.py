@@ -177,6 +177,20 @@ def point_hessians(frames: Frames, bodies: NDArray[np.int_],
     return h.transpose(0, 3, 1, 2)
 
 
+def projected_point_hessians(frames: Frames, bodies: NDArray[np.int_], points: NDArray[np.float64],
+                             directions: NDArray[np.float64]) -> NDArray[np.float64]:
+    r"""``u_n . d2p_n/dq_i dq_j`` for body-fixed points p_n and vectors u_n; shape (n, 7, 7).
+
+    The same as contracting :func:`point_hessians` with ``directions`` (n, 3), without building
+    the (n, 3, 7, 7) tensor: :math:`u \cdot (a_e \times c_l) = c_l \cdot (u \times a_e)`.
+    """
+    c = _moment_columns(frames, bodies, points)  # (n, 7, 3), c[n, l] = a_l x (p - o_l)
+    b = cross(directions[:, None, :], frames.axes[None, :, :])  # (n, 7, 3), u x a_e
+    t = np.einsum("nik,njk->nij", c, b)  # t[n, i, j] = c_i . (u x a_j): j earlier than i
+    h = np.where(EARLIER_OR_SAME[None], t, t.transpose(0, 2, 1))
+    return h * BODY_JOINTS[bodies][:, None, :]
+
+
 def angular_jacobian(frames: Frames, body: int) -> NDArray[np.float64]:
     """Angular velocity Jacobian of ``body``, world frame, shape (3, 7) [rad/s per rad/s]."""
     return (frames.axes * BODY_JOINTS[body][:, None]).T

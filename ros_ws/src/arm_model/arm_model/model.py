@@ -26,7 +26,8 @@ from .data import load_geometry, load_joints, load_muscles, load_presets
 from .errors import ArmModelError, UnknownPresetError, UnknownSideError
 from .rotations import nearest_rotation
 from .kinematics import ChainGeometry, Frames, angular_bias, angular_jacobian, \
-    angular_jacobian_derivative, forward, point_bias, point_hessians, point_jacobians
+    angular_jacobian_derivative, forward, point_bias, point_hessians, point_jacobians, \
+    projected_point_hessians
 
 #: Standard gravity [m/s^2], world -z.
 GRAVITY = np.array([0.0, 0.0, -9.80665])
@@ -252,10 +253,12 @@ class ArmModel:
         jac = np.einsum("nk,nki->ni", e, dd)
         hess = None
         if hessian:
-            hd = point_hessians(f, p.muscle_insertion, p2) - point_hessians(f, p.muscle_origin, p1)
-            proj = np.eye(3)[None] - e[:, :, None] * e[:, None, :]
-            hess = np.einsum("nki,nkl,nlj->nij", dd, proj, dd) / length[:, None, None]
-            hess += np.einsum("nk,nkij->nij", e, hd)
+            # D^T (I - e e^T) D / l  +  e . d2d/dq2
+            de = np.einsum("nk,nki->ni", e, dd)
+            hess = (np.einsum("nki,nkj->nij", dd, dd) - de[:, :, None] * de[:, None, :]) \
+                / length[:, None, None]
+            hess += projected_point_hessians(f, p.muscle_insertion, p2, e)
+            hess -= projected_point_hessians(f, p.muscle_origin, p1, e)
         return MuscleGeometry(length, jac, hess)
 
     def muscle_length_jacobian(self, q: ArrayLike) -> NDArray[np.float64]:
