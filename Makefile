@@ -31,6 +31,8 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python bench/bench_model.py
+	$(BIN)/python bench/bench_ik.py
+	$(BIN)/python bench/bench_recorder.py
 
 clean:
 	rm -rf $(VENV) runs .pytest_cache

@@ -284,15 +284,17 @@ def test_low_frequency_sine_unit_gain_zero_phase_and_analytic_derivatives():
     assert gain / amp == pytest.approx(g, abs=1e-9)
     assert 1 - g < 1.1e-4                                       # "unit gain" below 5 Hz
     assert abs(phase) < 1e-9                                    # zero phase
-    analytic = {"angle": (tr.angle - REF, amp * np.sin(w * t), amp, 1),
-                "rate": (tr.rate, amp * w * np.cos(w * t), amp * w, 2),
-                "acceleration": (tr.acceleration, -amp * w * w * np.sin(w * t), amp * w * w, 3)}
-    for name, (y, exact, scale, passes) in analytic.items():
+    # one filtering of the angle, then d differentiations (default: derivatives of the
+    # filtered angle, consistent with it)
+    analytic = {"angle": (tr.angle - REF, amp * np.sin(w * t), amp, 0),
+                "rate": (tr.rate, amp * w * np.cos(w * t), amp * w, 1),
+                "acceleration": (tr.acceleration, -amp * w * w * np.sin(w * t), amp * w * w, 2)}
+    for name, (y, exact, scale, d) in analytic.items():
         err = np.abs(y - exact)[inner].max() / scale
         # stated tolerance against the analytic derivative: 5e-4 of the amplitude (interior)
         assert err < 5e-4, (name, err)
         # and exactly the known filter gains (|H|^2 per filtering, central-difference gain)
-        corrected = np.abs(y - g ** passes * cd ** (passes - 1) * exact)[inner].max() / scale
+        corrected = np.abs(y - g * cd ** d * exact)[inner].max() / scale
         assert corrected < 1e-8, (name, corrected)
         _, ph = sine_fit(t[inner], y[inner], f)
         expected_ph = {"angle": 0.0, "rate": np.pi / 2, "acceleration": np.pi}[name]
@@ -411,14 +413,21 @@ def test_causal_chain_step_equals_block_and_sosfilt():
     blocks = CausalCollectiveFilter(FS)
     parts = [blocks.process(x[:700]), blocks.process(x[700:701]), blocks.process(x[701:])]
     blocked = np.array([np.concatenate([p[i] for p in parts]) for i in range(3)])
-    # the chain written out with scipy on the whole array
+    # the chain written out with scipy on the whole array: derivatives of the filtered value
     v, _ = signal.sosfilt(sos, x, zi=signal.sosfilt_zi(sos) * x[0])
-    r = signal.sosfilt(sos, np.r_[0.0, (v[1:] - v[:-1]) * FS])
-    a = signal.sosfilt(sos, np.r_[0.0, (r[1:] - r[:-1]) * FS])
+    r = np.r_[0.0, (v[1:] - v[:-1]) * FS]
+    a = np.r_[0.0, (r[1:] - r[:-1]) * FS]
     for got in (stepped, blocked):
         np.testing.assert_array_equal(got[0], v)
         np.testing.assert_array_equal(got[1], r)
         np.testing.assert_array_equal(got[2], a)
+    # the literal thesis chain filters each derivative once more
+    literal_filter = CausalCollectiveFilter(FS, filter_derivatives=True)
+    literal = np.array([literal_filter.step(v_) for v_ in x]).T
+    r2 = signal.sosfilt(sos, np.r_[0.0, (v[1:] - v[:-1]) * FS])
+    a2 = signal.sosfilt(sos, np.r_[0.0, (r2[1:] - r2[:-1]) * FS])
+    np.testing.assert_array_equal(literal[1], r2)
+    np.testing.assert_array_equal(literal[2], a2)
     # and it is what preprocess(zero_phase=False) publishes
     tr = preprocess(np.arange(2000) / FS, x, FS, zero_phase=False)
     np.testing.assert_array_equal(tr.angle, v)

@@ -65,11 +65,14 @@ Pre-processing (thesis 4.3.1), in this order
 3. Low-pass: Butterworth order 2, cut-off 5 Hz (``scipy.signal.butter(2, 5, fs=rate_hz)``,
    second-order sections).
 4. Rate: numerical derivative of the filtered angle (``numpy.gradient``, central differences,
-   second-order one-sided at the two ends), filtered with the same filter. Acceleration: the
-   derivative of the filtered rate, filtered again. So, as in the thesis, the rate is *not* the
-   exact derivative of the published angle: in the interior it is the derivative of the angle
-   filtered once more (an extra factor |H(f)|^2 in the zero-phase path: 1 - 2e-4 at 0.5 Hz,
-   0.25 at 5 Hz). ``filter_derivatives=False`` gives the plain derivatives of the filtered angle.
+   second-order one-sided at the two ends); acceleration: the derivative of the rate. Filtering
+   and differentiating are both linear and shift-invariant, so in the interior this *is* "each
+   derivative of the log filtered with the same filter" (thesis 4.3.1): D(F x) = F(D x). And it
+   keeps angle, rate and acceleration mutually consistent, which the IK needs: its velocity
+   constraint must be the derivative of its position constraint. ``filter_derivatives=True``
+   filters the derivatives of the *filtered* angle once more (the thesis read literally): the
+   rate is then attenuated by a further |H(f)|^2 (1 - 2e-4 at 0.5 Hz, 0.96 at 2.3 Hz, 0.25 at
+   5 Hz) against the derivative of the published angle.
 5. The airframe displacement, if present, goes through the same chain (z, dz/dt, d2z/dt2); the
    trace keeps z and the acceleration.
 
@@ -454,7 +457,7 @@ class CausalCollectiveFilter:
     """
 
     def __init__(self, rate_hz: float = DEFAULT_RATE_HZ, cutoff_hz: float = CUTOFF_HZ,
-                 order: int = FILTER_ORDER, filter_derivatives: bool = True) -> None:
+                 order: int = FILTER_ORDER, filter_derivatives: bool = False) -> None:
         self.rate_hz = float(rate_hz)
         self.sos = butterworth_sos(rate_hz, cutoff_hz, order)
         self.filter_derivatives = filter_derivatives
@@ -559,7 +562,7 @@ class CollectiveTrace:
 
 def preprocess(t, angle, rate_hz: float = DEFAULT_RATE_HZ, airframe_z=None, *,
                zero_phase: bool = True, cutoff_hz: float = CUTOFF_HZ,
-               order: int = FILTER_ORDER, filter_derivatives: bool = True) -> CollectiveTrace:
+               order: int = FILTER_ORDER, filter_derivatives: bool = False) -> CollectiveTrace:
     """Resample, filter and differentiate raw samples (steps 2-5 of the module docstring).
 
     ``t`` strictly increasing [s], ``angle`` [rad], ``airframe_z`` [m] or None. The returned
@@ -616,7 +619,7 @@ def import_log(csv_path, rate_hz: float = DEFAULT_RATE_HZ, *, zero_phase: bool =
                cutoff_hz: float = CUTOFF_HZ, order: int = FILTER_ORDER,
                max_gap_s: float = DEFAULT_MAX_GAP_S,
                range_margin_deg: float = DEFAULT_RANGE_MARGIN_DEG,
-               filter_derivatives: bool = True) -> CollectiveTrace:
+               filter_derivatives: bool = False) -> CollectiveTrace:
     """Read, validate and pre-process a collective log (CSV) into a :class:`CollectiveTrace`.
 
     Raises :class:`~arm_bringup.errors.LogFormatError` for a bad file and
