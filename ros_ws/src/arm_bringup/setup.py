@@ -20,6 +20,7 @@ setup(
         "console_scripts": [
             "arm = arm_bringup.cli:main",
             "arm_recorder = arm_bringup.recorder:main",
+            "arm_player = arm_bringup.player:main",
         ],
     },
 )

@@ -12,7 +12,7 @@ import sys
 
 from arm_model.errors import ArmModelError
 
-from . import cli_bag, cli_model, cli_process, cli_study
+from . import cli_bag, cli_model, cli_play, cli_process, cli_study
 
 #: Exit code for bad input (as argparse uses for bad arguments).
 EXIT_BAD_INPUT = 2
@@ -50,6 +50,7 @@ def build_parser() -> argparse.ArgumentParser:
     cli_study.register(sub)
     cli_process.register(sub)
     cli_bag.register(sub)
+    cli_play.register(sub)
     return parser
 
 

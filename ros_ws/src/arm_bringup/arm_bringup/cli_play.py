@@ -1,0 +1,119 @@
+"""`arm play BAG_OR_CSV`: play a bag (directory or bare .mcap) or a collective log like
+``ros2 bag play`` (Jazzy). The node and every option are described in :mod:`arm_bringup.player`.
+
+The input is read and checked before ROS starts: a missing or corrupt bag, a bad CSV or an
+unknown ``--topics`` name raises the bag library's ``BagError`` or an ``ArmBringupError`` (one
+line naming the file or topic and the problem; ``arm`` prints it and exits 2). Exit code 1:
+``--wait-for-subscribers`` timed out or playback failed; 0: played, or stopped by
+SIGINT/SIGTERM.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"must be a positive number: {text!r}")
+    return value
+
+
+def _non_negative_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not (math.isfinite(value) and value >= 0):
+        raise argparse.ArgumentTypeError(f"must be a non-negative number: {text!r}")
+    return value
+
+
+def _non_negative_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0: {text!r}")
+    return value
+
+
+def register(subparsers) -> None:
+    from .player import DEFAULT_CLOCK_HZ, DEFAULT_NODE_NAME
+
+    p = subparsers.add_parser(
+        "play", help="play a bag or a collective log (like `ros2 bag play`)",
+        description="Publish the recorded messages of a bag directory, a bare .mcap file or a "
+                    "collective-lever CSV log (imported on the fly) in log-time order with the "
+                    "recorded QoS, like `ros2 bag play`. Services ~/pause, ~/resume, "
+                    "~/toggle_paused, ~/is_paused, ~/play_next, ~/stop (std_srvs/Trigger); "
+                    "the playback rate is the dynamic parameter 'rate'.")
+    p.add_argument("input", metavar="BAG_OR_CSV", type=Path,
+                   help="bag directory, bare .mcap file, or .csv collective log")
+    p.add_argument("-r", "--rate", type=_positive_float, default=1.0, metavar="R",
+                   help="playback rate (> 0, default 1)")
+    p.add_argument("-l", "--loop", action="store_true",
+                   help="play again from the start at the end, until stopped")
+    p.add_argument("--clock", type=_positive_float, nargs="?", const=DEFAULT_CLOCK_HZ,
+                   default=0.0, metavar="HZ",
+                   help=f"publish /clock at HZ (default {DEFAULT_CLOCK_HZ:g} when given "
+                        "without a value)")
+    p.add_argument("--clock-topics-all", action="store_true",
+                   help="publish /clock with each message's log time before every message")
+    p.add_argument("--start-offset", type=_non_negative_float, default=0.0, metavar="S",
+                   help="start S seconds after the bag start")
+    p.add_argument("-d", "--delay", type=_non_negative_float, default=0.0, metavar="S",
+                   help="sleep S seconds before playing (each loop)")
+    p.add_argument("--topics", nargs="+", default=[], metavar="T",
+                   help="play only these topics (default: all)")
+    p.add_argument("-p", "--start-paused", action="store_true", help="start paused")
+    p.add_argument("--wait-for-subscribers", type=_non_negative_int, default=0, metavar="N",
+                   help="wait until every played topic has N matched subscriptions")
+    p.add_argument("--wait-timeout", type=_positive_float, default=30.0, metavar="S",
+                   help="give up waiting for subscribers after S seconds (exit 1; default 30)")
+    p.add_argument("--qos-reliable", action="store_true",
+                   help="offer reliable QoS whatever was recorded")
+    p.add_argument("--qos-depth", type=_non_negative_int, default=0, metavar="N",
+                   help="offer keep-last N (default: the recorded depth, at least 10)")
+    p.add_argument("--qos-keep-all", action="store_true", help="offer keep-all history")
+    p.add_argument("--import-rate", type=_positive_float, default=1000.0, metavar="HZ",
+                   help="resampling rate of a CSV log (default 1000)")
+    p.add_argument("--node-name", default=DEFAULT_NODE_NAME,
+                   help=f"node name (default {DEFAULT_NODE_NAME})")
+    p.set_defaults(func=cmd_play)
+
+
+def parameters_from_args(args: argparse.Namespace) -> dict:
+    """The :class:`~arm_bringup.player.TracePlayer` parameters for parsed ``arm play`` args."""
+    return {
+        "bag": str(args.input), "rate": float(args.rate), "loop": bool(args.loop),
+        "clock_publish_frequency": float(args.clock),
+        "clock_publish_on_topic_publish": bool(args.clock_topics_all),
+        "start_offset": float(args.start_offset), "delay": float(args.delay),
+        "topics": list(args.topics), "start_paused": bool(args.start_paused),
+        "wait_for_subscribers": int(args.wait_for_subscribers),
+        "wait_for_subscribers_timeout": float(args.wait_timeout),
+        "qos_reliable": bool(args.qos_reliable), "qos_depth": int(args.qos_depth),
+        "qos_keep_all": bool(args.qos_keep_all), "import_rate_hz": float(args.import_rate),
+    }
+
+
+def cmd_play(args: argparse.Namespace) -> int:
+    from rclpy.parameter import Parameter
+
+    from .player import load_source, run_player
+
+    source = load_source(args.input, args.topics, args.import_rate)  # errors: one line, exit 2
+    overrides = [Parameter(name, value=value)
+                 for name, value in parameters_from_args(args).items()
+                 if not (name == "topics" and not value)]
+    return run_player({"node_name": args.node_name, "parameter_overrides": overrides},
+                      args=[sys.argv[0] if sys.argv else "arm"], source=source)
