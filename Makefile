@@ -25,6 +25,8 @@ $(STAMP): requirements.txt constraints.txt $(wildcard ros_ws/src/*/setup.py)
 run: $(STAMP)
 	$(BIN)/arm model info --preset collective_pilot --side left
 	$(BIN)/arm study max-moments --preset thesis_reference -o runs/max_moments
+	$(BIN)/arm model posture --cockpit collective
+	$(BIN)/arm run bags/liverpool_collective_sample.csv
 
 test: $(STAMP)
 	$(BIN)/python -m pytest

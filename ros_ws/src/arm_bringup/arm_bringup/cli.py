@@ -12,7 +12,7 @@ import sys
 
 from arm_model.errors import ArmModelError
 
-from . import cli_bag, cli_model, cli_play, cli_process, cli_study
+from . import cli_bag, cli_model, cli_play, cli_process, cli_run, cli_study
 
 #: Exit code for bad input (as argparse uses for bad arguments).
 EXIT_BAD_INPUT = 2
@@ -51,6 +51,7 @@ def build_parser() -> argparse.ArgumentParser:
     cli_process.register(sub)
     cli_bag.register(sub)
     cli_play.register(sub)
+    cli_run.register(sub)
     return parser
 
 

@@ -102,9 +102,10 @@ def main(args: list[str] | None = None) -> int:
         pass
     finally:
         if node is not None:
-            for pub in node.pubs.values():
-                pub.wait_for_all_acked(Duration(seconds=2.0))
-            node.get_logger().info(node.summary())
+            if node.context.ok():  # after SIGINT the context is already shut down
+                for pub in node.pubs.values():
+                    pub.wait_for_all_acked(Duration(seconds=2.0))
+            print(f"arm_ik: {node.summary()}", flush=True)
             node.destroy_node()
         rclpy.try_shutdown()
     return status

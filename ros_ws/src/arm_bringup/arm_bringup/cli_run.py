@@ -1,0 +1,34 @@
+"""`arm run`: the live graph on a log or bag (default: the shipped sample)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+DEFAULT_INPUT = Path("bags") / "liverpool_collective_sample.csv"
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "run", help="run the live graph (player -> IK -> recorder) and record every topic")
+    p.add_argument("input", nargs="?", type=Path, default=DEFAULT_INPUT,
+                   help=f"CSV log or bag (default: {DEFAULT_INPUT}, the synthetic sample)")
+    p.add_argument("-o", "--output", type=Path, help="bag directory to record "
+                   "(default: runs/<input name>_<date-time>)")
+    p.add_argument("-r", "--rate", type=float, default=1.0,
+                   help="replay rate (1 = real time; large values replay unthrottled)")
+    p.add_argument("--preset", default="collective_pilot", help="arm preset")
+    p.add_argument("--cockpit", default="collective", help="cockpit name or YAML")
+    p.set_defaults(func=cmd_run)
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from .errors import ArmBringupError
+    from .run import run
+
+    if not args.input.exists():
+        raise ArmBringupError(f"{args.input}: no such file or bag")
+    summary = run(args.input, args.output, rate=args.rate, preset=args.preset,
+                  cockpit=args.cockpit)
+    print(summary.text())
+    return 0 if not summary.problems else 1

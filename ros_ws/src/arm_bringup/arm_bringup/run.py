@@ -1,0 +1,159 @@
+"""``arm run``: the live graph on a log or bag, every topic recorded, a summary printed.
+
+Graph (separate processes, one exclusive ROS domain, localhost discovery):
+
+    player (the log or bag, /inceptor/collective)  ->  arm_ik  ->  recorder (runs/<name>/)
+                     \\______________________________________________/
+
+The player waits until the IK node and the recorder subscribe before it plays, so nothing is
+published into the void. Every pipeline topic is reliable with a queue deep enough for the
+whole 60 s trace (:data:`arm_bringup.process.PIPELINE_DEPTH`), so a stage slower than the
+replay rate falls behind but loses nothing; the run then waits until the IK has answered every
+input sample. Drops are not assumed away: the recorded bag is counted afterwards, and a topic
+with fewer messages than the input (or a node that died) makes the run fail (exit 1) and say
+which.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass, field
+from datetime import datetime
+from pathlib import Path
+
+from .bags import BagReader
+from .collective_msgs import TOPIC as INPUT_TOPIC
+from .errors import ArmBringupError
+from .launcher import Graph, NodeSpec
+from .process import read_collective
+from .ros_env import DomainLease
+
+#: Topics of the live pipeline that the run records (all of them).
+RECORDED = ("/inceptor/collective", "/arm/joint_states", "/arm/joint_kinematics",
+            "/arm/muscles/markers", "/diagnostics")
+#: One message per input sample on these (the rest are decimated).
+PER_SAMPLE = ("/inceptor/collective", "/arm/joint_states", "/arm/joint_kinematics")
+
+
+class RunError(ArmBringupError):
+    """The live run did not complete: a node died, or samples were lost."""
+
+
+@dataclass
+class RunSummary:
+    output: Path
+    domain_id: int
+    input_samples: int
+    counts: dict[str, int]
+    sample_duration_s: float
+    wall_s: float
+    streaming_s: float
+    problems: list[str] = field(default_factory=list)
+
+    @property
+    def real_time_factor(self) -> float:
+        """Sample time per wall time from the first to the last IK output (start-up excluded)."""
+        return self.sample_duration_s / self.streaming_s if self.streaming_s > 0 else float("nan")
+
+    def text(self) -> str:
+        lines = [f"run recorded to {self.output} (ROS_DOMAIN_ID {self.domain_id})",
+                 f"  input: {self.input_samples} samples, {self.sample_duration_s:.3f} s of "
+                 f"sample time; wall time {self.wall_s:.1f} s, of which {self.streaming_s:.1f} s "
+                 f"from the first to the last IK output (real-time factor "
+                 f"{self.real_time_factor:.2f})",
+                 f"  {'topic':<26} {'recorded':>9} {'expected':>9} {'dropped':>8}"]
+        for topic in RECORDED:
+            n = self.counts.get(topic, 0)
+            if topic in PER_SAMPLE:
+                lines.append(f"  {topic:<26} {n:>9} {self.input_samples:>9} "
+                             f"{self.input_samples - n:>8}")
+            else:
+                lines.append(f"  {topic:<26} {n:>9} {'':>9} {'':>8}")
+        lines.append("  result: " + ("OK, no samples dropped" if not self.problems
+                                     else "FAILED: " + "; ".join(self.problems)))
+        return "\n".join(lines)
+
+
+def build_graph(input_path: Path, output: Path, rate: float, preset: str, cockpit: str) -> Graph:
+    recorder = NodeSpec("recorder", module="arm_bringup.recorder",
+                        args=[*RECORDED, "-o", str(output)], rename=False)
+    ik = NodeSpec("arm_ik", module="arm_ik.node",
+                  parameters={"preset": preset, "cockpit": cockpit})
+    player = NodeSpec("player", module="arm_bringup.player", on_exit="ignore",
+                      parameters={"bag": str(input_path), "rate": float(rate),
+                                  "wait_for_subscribers": 2,
+                                  "wait_for_subscribers_timeout": 60.0})
+    return Graph([recorder, ik, player], name="arm run")
+
+
+def run(input_path: str | Path, output: str | Path | None = None, *, rate: float = 1.0,
+        preset: str = "collective_pilot", cockpit: str = "collective",
+        stall_timeout: float = 30.0, out=sys.stdout) -> RunSummary:
+    """Run the live graph; returns the summary (``problems`` empty when nothing was lost)."""
+    from .testing import Collector
+
+    input_path = Path(input_path)
+    src = read_collective(input_path)  # validates the input before any process starts
+    n = len(src.messages)
+    if output is None:
+        output = Path("runs") / f"{input_path.stem}_{datetime.now():%Y%m%d-%H%M%S}"
+    output = Path(output)
+    if output.exists():
+        raise RunError(f"{output}: output already exists (choose another name or remove it)")
+    output.parent.mkdir(parents=True, exist_ok=True)
+    span = (src.messages[-1][0] - src.messages[0][0]) * 1e-9 if n else 0.0
+    graph = build_graph(input_path, output, rate, preset, cockpit)
+    problems: list[str] = []
+    with DomainLease() as lease:
+        print(f"arm run: ROS_DOMAIN_ID={lease.domain_id}: player -> arm_ik -> recorder, "
+              f"{n} samples at rate {rate:g}", file=out, flush=True)
+        collector = Collector(lease.domain_id)
+        graph_run = None
+        try:
+            collector.subscribe("/arm/joint_kinematics", "trajectory_msgs/msg/JointTrajectory",
+                                raw=True)
+            start = time.monotonic()
+            graph_run = graph.start(lease.domain_id)
+            last, last_change = -1, time.monotonic()
+            first_output = None
+            while True:
+                done = collector.count("/arm/joint_kinematics")
+                if done and first_output is None:
+                    first_output = time.monotonic()
+                if done >= n:
+                    break
+                if graph_run.result is not None:
+                    problems.append(f"node '{graph_run.result.failed_node}' stopped: "
+                                    f"{graph_run.result.reason}")
+                    break
+                player_code = graph_run.exit_code("player")
+                if player_code not in (None, 0):
+                    problems.append(f"player exited with code {player_code}")
+                    break
+                if done != last:
+                    last, last_change = done, time.monotonic()
+                elif time.monotonic() - last_change > stall_timeout:
+                    problems.append(f"no progress for {stall_timeout:g} s at {done}/{n} "
+                                    "IK outputs")
+                    break
+                time.sleep(0.05)
+            end = time.monotonic()
+            wall = end - start
+            streaming = end - first_output if first_output is not None else float("nan")
+        finally:
+            if graph_run is not None:
+                result = graph_run.stop("run complete")
+            collector.close()
+        for name, code in result.exit_codes.items():
+            if code not in (0, None):
+                problems.append(f"{name} exited with code {code}")
+    counts = {}
+    if (output / "metadata.yaml").exists():
+        counts = {t.name: t.count for t in BagReader(output).topics}
+    else:
+        problems.append(f"{output}: no finished bag (recorder did not close it)")
+    for topic in PER_SAMPLE:
+        if counts.get(topic, 0) != n:
+            problems.append(f"{topic}: {counts.get(topic, 0)} of {n} samples recorded")
+    return RunSummary(output, lease.domain_id, n, counts, span, wall, streaming, problems)
