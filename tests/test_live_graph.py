@@ -1,0 +1,77 @@
+"""The live graph (player -> IK -> recorder, separate processes) against the batch path."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from rclpy.serialization import deserialize_message
+from trajectory_msgs.msg import JointTrajectory
+
+from arm_bringup.bags import BagReader, verify
+from arm_bringup.process import process
+from arm_bringup.run import PER_SAMPLE, run
+
+ROOT = Path(__file__).resolve().parents[1]
+SAMPLE = ROOT / "bags" / "liverpool_collective_sample.csv"
+
+
+def _short_log(tmp_path: Path, rows: int) -> Path:
+    lines = SAMPLE.read_text().splitlines()
+    header = [i for i, line in enumerate(lines) if line.startswith("time,")][0]
+    path = tmp_path / "short.csv"
+    path.write_text("\n".join(lines[:header + 1 + rows]) + "\n")
+    return path
+
+
+def _kinematics(bag: Path) -> dict[int, np.ndarray]:
+    out = {}
+    for m in BagReader(bag).messages(["/arm/joint_kinematics"]):
+        msg = deserialize_message(m.data, JointTrajectory)
+        p = msg.points[0]
+        out[msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec] = np.r_[
+            p.positions, p.velocities, p.accelerations]
+    return out
+
+
+@pytest.fixture(scope="module")
+def batch(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("live")
+    log = _short_log(tmp, 300)  # 3 s at 100 Hz -> 2991 samples at 1 kHz
+    return log, _kinematics(process(log, tmp / "batch").output)
+
+
+@pytest.mark.parametrize("rate", [1.0, 1000.0])  # real time, and unthrottled
+def test_live_graph_records_every_sample_and_equals_the_batch_path(batch, tmp_path, rate):
+    log, expected = batch
+    summary = run(log, tmp_path / "live", rate=rate)
+    assert not summary.problems, summary.text()
+    for topic in PER_SAMPLE:
+        assert summary.counts[topic] == summary.input_samples == len(expected)
+    got = _kinematics(summary.output)
+    assert got.keys() == expected.keys()
+    worst = max(float(np.max(np.abs(got[k] - expected[k]))) for k in got)
+    assert worst <= 1e-12, worst
+    assert verify(summary.output).ok
+
+
+def test_a_dead_stage_fails_the_run_and_names_it(tmp_path):
+    """An unreachable cockpit: the IK node reports ERROR and exits 1; the run fails, no
+    sample is claimed, and what was recorded is kept."""
+    cockpit = (ROOT / "ros_ws/src/arm_ik/arm_ik/cockpits/collective.yaml").read_text()
+    far = tmp_path / "far.yaml"
+    far.write_text(cockpit.replace("pivot_m: [-0.038, 0.109, -0.587]", "pivot_m: [0.4, 0.109, -0.587]"))
+    log = _short_log(tmp_path, 30)
+    r = subprocess.run([sys.executable, "-m", "arm_bringup.cli", "run", str(log), "-o",
+                        str(tmp_path / "live"), "--cockpit", str(far)], capture_output=True,
+                       text=True, timeout=180)
+    assert r.returncode == 1, r.stdout + r.stderr
+    assert "FAILED" in r.stdout and "arm_ik" in r.stdout
+    assert "beyond the arm's reach" in r.stdout + r.stderr
+    bag = BagReader(tmp_path / "live")
+    counts = {t.name: t.count for t in bag.topics}
+    assert counts.get("/arm/joint_kinematics", 0) == 0
+    assert counts["/diagnostics"] >= 1
