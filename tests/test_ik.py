@@ -204,3 +204,39 @@ def test_cockpit_twist_and_acceleration_are_derivatives_of_the_pose():
     lever = cockpit.grip_pose(cockpit.reference_angle).position - cockpit.pivot
     assert np.allclose(r[:, 1], lever / np.linalg.norm(lever))
     assert np.allclose(r[:, 2], [0.0, -1.0, 0.0])
+
+
+# ------------------------------------------------------------------ the IK stage (node core)
+def test_stage_lever_jump_gives_error_diagnostics_and_publishes_nothing():
+    from diagnostic_msgs.msg import DiagnosticStatus
+
+    from arm_ik.errors import IKError
+    from arm_ik.stage import IKStage, TOPIC_DIAGNOSTICS, TOPIC_KINEMATICS
+
+    stage = IKStage()
+    ref = stage.cockpit.reference_angle
+    out = stage.process(0, ref, 0.0, 0.0)
+    topics = [t for t, _ in out]
+    assert TOPIC_KINEMATICS in topics and TOPIC_DIAGNOSTICS in topics
+    with pytest.raises(IKError, match="lever jump"):
+        stage.process(1_000_000, ref + np.radians(15.0), 0.0, 0.0)
+    report = stage.error_report(1_000_000, IKError("lever jump at t = 0.001 s"))
+    status = report.status[0]
+    assert status.level == DiagnosticStatus.ERROR and "lever jump" in status.message
+    assert stage.stats.solved == 1 and stage.stats.received == 2
+    # every published number is finite
+    for _, msg in out:
+        if hasattr(msg, "points"):
+            p = msg.points[0]
+            assert np.all(np.isfinite(np.r_[p.positions, p.velocities, p.accelerations]))
+
+
+def test_stage_counts_missing_input_samples():
+    from arm_ik.stage import IKStage
+
+    stage = IKStage()
+    ref = stage.cockpit.reference_angle
+    for k in (0, 1, 2, 5, 6):  # samples 3 and 4 missing at 1 kHz
+        stage.process(k * 1_000_000, ref, 0.0, 0.0)
+    assert stage.stats.drops == 2
+    assert stage.report(6_000_000).status[0].level == 1  # WARN

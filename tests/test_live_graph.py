@@ -56,6 +56,7 @@ def test_live_graph_records_every_sample_and_equals_the_batch_path(batch, tmp_pa
     worst = max(float(np.max(np.abs(got[k] - expected[k]))) for k in got)
     assert worst <= 1e-12, worst
     assert verify(summary.output).ok
+    _decodes_in_rosbags(summary.output)
 
 
 def test_a_dead_stage_fails_the_run_and_names_it(tmp_path):
@@ -75,3 +76,13 @@ def test_a_dead_stage_fails_the_run_and_names_it(tmp_path):
     counts = {t.name: t.count for t in bag.topics}
     assert counts.get("/arm/joint_kinematics", 0) == 0
     assert counts["/diagnostics"] >= 1
+
+
+def _decodes_in_rosbags(bag: Path) -> None:
+    """The independent rosbags reader opens the bag and decodes every message."""
+    from rosbags.highlevel import AnyReader
+
+    with AnyReader([Path(bag)]) as reader:
+        n = sum(1 for c, _, raw in reader.messages() if reader.deserialize(raw, c.msgtype))
+    assert n == sum(t.count for t in BagReader(bag).topics)
+

@@ -69,6 +69,7 @@ def test_process_writes_every_topic_and_verifies(short_run):
     assert counts == summary.counts
     report = verify(summary.output)
     assert report.ok, report.problems
+    _decodes_in_rosbags(summary.output)
 
 
 def test_batch_joint_kinematics_hold_the_grip(short_run):
@@ -155,3 +156,13 @@ def test_missing_input_is_a_one_line_error(tmp_path):
 
 def test_processing_error_type():
     assert issubclass(ProcessingError, Exception)
+
+
+def _decodes_in_rosbags(bag: Path) -> None:
+    """The independent rosbags reader opens the bag and decodes every message."""
+    from rosbags.highlevel import AnyReader
+
+    with AnyReader([Path(bag)]) as reader:
+        n = sum(1 for c, _, raw in reader.messages() if reader.deserialize(raw, c.msgtype))
+    assert n == sum(t.count for t in BagReader(bag).topics)
+

@@ -1,0 +1,195 @@
+"""Test harness (arm_bringup.testing): launch a live graph, wait, collect, always tear down.
+
+The graph is two small ROS nodes from tests/ros_helpers: token_talker publishes JointState
+with a per-run token in header.frame_id, relay republishes it with doubled positions.
+"""
+
+import re
+import threading
+import uuid
+from pathlib import Path
+
+import pytest
+from sensor_msgs.msg import JointState
+
+from arm_bringup.launcher import Graph, NodeSpec
+from arm_bringup.testing import (GraphFailed, HarnessError, Topic, WaitTimeout, graph_fixture,
+                                 launch_graph)
+
+HELPERS = Path(__file__).parent / "ros_helpers"
+JS = "/test/joint_states"
+RELAYED = "/test/relayed"
+TOPICS = [(JS, JointState), Topic(RELAYED, subscribers=False)]
+
+
+def talker_relay(token: str, rate_hz: float = 100.0) -> Graph:
+    return Graph(name=f"talker-relay-{token}", nodes=[
+        NodeSpec("talker", script=str(HELPERS / "token_talker.py"),
+                 parameters={"token": token, "rate_hz": rate_hz}),
+        NodeSpec("relay", script=str(HELPERS / "relay.py")),
+    ])
+
+
+def gone(pid: int) -> bool:
+    return not Path(f"/proc/{pid}").exists()
+
+
+def assert_talker_messages(msgs, token):
+    assert msgs, "no messages"
+    secs = [m.header.stamp.sec for m in msgs]
+    assert secs == list(range(secs[0], secs[0] + len(secs))), "lost or reordered (reliable QoS)"
+    for m in msgs:
+        n = m.header.stamp.sec
+        assert m.header.frame_id == token
+        assert list(m.name) == [f"j{i}" for i in range(7)]
+        assert list(m.position) == [n + 0.125 * i for i in range(7)]
+        assert list(m.velocity) == [-float(n)] * 7
+
+
+def assert_relayed_messages(msgs, token):
+    assert msgs, "no messages"
+    for m in msgs:
+        n = m.header.stamp.sec
+        assert m.header.frame_id == token
+        assert list(m.position) == [2.0 * (n + 0.125 * i) for i in range(7)]
+        assert list(m.velocity) == []
+
+
+def run_and_collect(token: str, count: int = 30) -> dict:
+    """One complete harness run; returns what the test checks afterwards."""
+    with launch_graph(talker_relay(token), wait_for_topics=TOPICS, timeout=60) as g:
+        # the wait guarantees: the talker publishes, the relay subscribes, the collector is
+        # matched on both topics
+        assert {i.node_name for i in g.collector.publishers(JS)} == {"talker"}
+        assert {i.node_name for i in g.collector.subscribers(JS)} == {"relay"}
+        js = g.collector.wait_for(JS, count, timeout=30)
+        relayed = g.collector.wait_for(RELAYED, count, timeout=30)
+        pids = dict(g.pids)
+        assert sorted(g.processes_alive()) == sorted(pids.values())
+    return {"handle": g, "js": js, "relayed": relayed, "pids": pids, "domain": g.domain_id}
+
+
+def test_graph_is_launched_collected_and_torn_down():
+    token = uuid.uuid4().hex
+    out = run_and_collect(token)
+    assert_talker_messages(out["js"], token)
+    assert_relayed_messages(out["relayed"], token)
+    g = out["handle"]
+    # nothing left behind: the node processes and their groups are gone, and reaped
+    assert g.processes_alive() == []
+    assert all(gone(pid) for pid in out["pids"].values())
+    assert g.result is not None and g.result.ok
+    assert g.collector.closed and not g.collector.context.ok()
+
+
+def test_two_runs_in_parallel_do_not_cross_talk():
+    tokens = [uuid.uuid4().hex for _ in range(2)]
+    results, errors = {}, []
+
+    def worker(token):
+        try:
+            results[token] = run_and_collect(token, count=40)
+        except BaseException as exc:  # reported below
+            errors.append(exc)
+
+    threads = [threading.Thread(target=worker, args=(t,)) for t in tokens]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(timeout=180)
+    assert not errors, errors
+    assert results[tokens[0]]["domain"] != results[tokens[1]]["domain"]
+    for token, out in results.items():
+        # each run saw only its own talker: every message carries its own token
+        assert {m.header.frame_id for m in out["js"] + out["relayed"]} == {token}
+        assert_talker_messages(out["js"], token)
+        assert_relayed_messages(out["relayed"], token)
+        assert out["handle"].processes_alive() == []
+        assert all(gone(pid) for pid in out["pids"].values())
+
+
+def test_teardown_happens_when_the_test_body_fails():
+    with pytest.raises(ZeroDivisionError):
+        with launch_graph(talker_relay("boom"), wait_for_topics=TOPICS, timeout=60) as g:
+            pids = list(g.pids.values())
+            assert all(not gone(pid) for pid in pids)
+            1 / 0
+    assert g.processes_alive() == []
+    assert all(gone(pid) for pid in pids)
+    assert g.collector.closed
+
+
+def test_topic_that_never_appears_times_out_naming_it():
+    with pytest.raises(WaitTimeout) as info:
+        with launch_graph(talker_relay("t"), wait_for_topics=[(JS, JointState), "/never/there"],
+                          timeout=4):
+            pass
+    message = str(info.value)
+    assert "'/never/there': no publisher" in message
+    assert "/test/joint_states" in message  # the topics that were seen are listed
+    assert "'/test/joint_states'" not in message.split("(topics seen")[0]  # that one was ready
+
+
+def test_a_node_dying_during_the_wait_fails_fast_naming_it():
+    graph = Graph(name="dies-early", nodes=[
+        NodeSpec("talker", script=str(HELPERS / "token_talker.py")),
+        NodeSpec("crasher", script=str(HELPERS / "crasher.py"),
+                 parameters={"crash_after": 0.5, "exit_code": 4}),
+    ])
+    lines = []
+    with pytest.raises(GraphFailed) as info:  # not WaitTimeout: the wait ends at the crash
+        with launch_graph(graph, wait_for_topics=["/never/there"], timeout=120,
+                          sink=lambda name, stream, line: lines.append(line)):
+            pass
+    message = str(info.value)
+    assert "node 'crasher' died unexpectedly (exit code 4)" in message
+    assert "crasher: crashing now" in message  # its last output is quoted
+    pids = [int(m.group(1)) for m in map(re.compile(r"started '\w+' \(pid (\d+)\)").search,
+                                           lines) if m]
+    assert len(pids) == 2 and all(gone(pid) for pid in pids)
+
+
+def test_a_node_dying_during_the_test_aborts_waits():
+    graph = Graph(name="dies-later", nodes=[
+        NodeSpec("talker", script=str(HELPERS / "token_talker.py")),
+        NodeSpec("crasher", script=str(HELPERS / "crasher.py"),
+                 parameters={"crash_after": 2.0}),
+    ])
+    with launch_graph(graph, wait_for_topics=["/test/crasher", (JS, JointState)], timeout=60,
+                      require_subscribers=False, check_exit=False) as g:
+        assert g.collector.wait_for("/test/crasher", 1, timeout=30)[0].data == "alive"
+        with pytest.raises(GraphFailed, match="node 'crasher' died unexpectedly"):
+            g.collector.wait_for(JS, count=10**9, timeout=120)  # ended by the crash
+        assert g.result.failed_node == "crasher"
+        assert g.result.exit_codes["crasher"] == 3
+        assert g.processes_alive() == []  # the launcher stopped the talker already
+
+
+def test_leaving_the_block_after_a_crash_raises():
+    graph = Graph(name="dies-in-body", nodes=[
+        NodeSpec("crasher", script=str(HELPERS / "crasher.py"), parameters={"crash_after": 1.0}),
+    ])
+    with pytest.raises(GraphFailed, match="crasher"):
+        with launch_graph(graph, wait_for_topics=["/test/crasher"], timeout=60,
+                          require_subscribers=False) as g:
+            while g.result is None:
+                g.run.wait(timeout=0.2)
+    assert g.processes_alive() == []
+
+
+def test_wait_for_a_topic_that_is_not_collected_is_an_error():
+    with launch_graph(talker_relay("x"), wait_for_topics=[Topic(JS, collect=False)],
+                      timeout=60) as g:
+        with pytest.raises(HarnessError, match="is not collected"):
+            g.collector.wait_for(JS, 1, timeout=1)
+        assert g.collector.messages(JS) == []
+
+
+FIXTURE_TOKEN = uuid.uuid4().hex
+launched = graph_fixture(lambda: talker_relay(FIXTURE_TOKEN), TOPICS, timeout=60)
+
+
+def test_pytest_fixture_factory(launched):
+    msgs = launched.collector.wait_for(RELAYED, 5, timeout=30)
+    assert_relayed_messages(msgs, FIXTURE_TOKEN)
+    assert sorted(launched.collector.node_names()) == ["/relay", "/talker"]
