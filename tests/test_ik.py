@@ -239,4 +239,7 @@ def test_stage_counts_missing_input_samples():
     for k in (0, 1, 2, 5, 6):  # samples 3 and 4 missing at 1 kHz
         stage.process(k * 1_000_000, ref, 0.0, 0.0)
     assert stage.stats.drops == 2
-    assert stage.report(6_000_000).status[0].level == 1  # WARN
+    from diagnostic_msgs.msg import DiagnosticStatus
+
+    status = stage.report(6_000_000).status[0]
+    assert status.level == DiagnosticStatus.WARN and "2 input samples missing" in status.message
