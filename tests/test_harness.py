@@ -193,3 +193,111 @@ def test_pytest_fixture_factory(launched):
     msgs = launched.collector.wait_for(RELAYED, 5, timeout=30)
     assert_relayed_messages(msgs, FIXTURE_TOKEN)
     assert sorted(launched.collector.node_names()) == ["/relay", "/talker"]
+
+
+# --------------------------------------------------------------------------------------------
+# The project's own nodes: trace player + MCAP recorder (issue 3, "Harness test")
+
+COLLECTIVE = "/inceptor/collective"
+
+
+def _collective_bag(path: Path, run: int, n: int = 200, period_ms: float = 2.0) -> list[bytes]:
+    """A bag of ``n`` collective samples whose stamps and angles are unique to ``run``."""
+    from arm_bringup import collective_msgs
+    from arm_bringup.bags import BagWriter, make_profile
+
+    t0 = (1_700_000_000 + 1000 * run) * 1_000_000_000
+    payloads = []
+    with BagWriter(path) as writer:
+        writer.add_topic(COLLECTIVE, collective_msgs.MSG_TYPE, [make_profile(depth=1000)])
+        for k in range(n):
+            stamp = t0 + int(k * period_ms * 1e6)
+            data = collective_msgs.serialize_collective(stamp, 0.25 + 0.01 * run + 1e-4 * k,
+                                                        0.01 * k, -0.1 * run)
+            writer.write(COLLECTIVE, data, stamp)
+            payloads.append(data)
+    return payloads
+
+
+def player_recorder_run(tmp: Path, run: int) -> dict:
+    from trajectory_msgs.msg import JointTrajectory
+
+    payloads = _collective_bag(tmp / f"in_{run}", run)
+    graph = Graph(name=f"replay-{run}", nodes=[
+        # waits until the recorder and the collector are matched, plays at rate 1, exits 0:
+        # the end of the graph
+        NodeSpec("player", module="arm_bringup.player", on_exit="shutdown",
+                 parameters={"bag": str(tmp / f"in_{run}"), "wait_for_subscribers": 2,
+                             "wait_for_subscribers_timeout": 60.0}),
+        # the recorder's command line takes no --ros-args: keep its own node name
+        NodeSpec("recorder", module="arm_bringup.recorder", rename=False,
+                 args=[COLLECTIVE, "-o", str(tmp / f"out_{run}")]),
+    ])
+    with launch_graph(graph, [Topic(COLLECTIVE, JointTrajectory, raw=True)], timeout=60) as g:
+        assert {i.node_name for i in g.collector.subscribers(COLLECTIVE)} == {"arm_recorder"}
+        got = g.collector.wait_for(COLLECTIVE, len(payloads), timeout=60)
+        result = g.run.wait(timeout=60)  # the player finishing stops the recorder (SIGINT)
+        pids = dict(g.pids)
+    return {"handle": g, "payloads": payloads, "got": [bytes(m) for m in got],
+            "result": result, "pids": pids, "out": tmp / f"out_{run}"}
+
+
+def test_player_and_recorder_twice_in_parallel(tmp_path):
+    from arm_bringup.bags import BagReader
+
+    outs, errors = {}, []
+
+    def worker(run):
+        try:
+            outs[run] = player_recorder_run(tmp_path, run)
+        except BaseException as exc:  # reported below
+            errors.append(exc)
+
+    threads = [threading.Thread(target=worker, args=(run,)) for run in (1, 2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(timeout=240)
+    assert not errors, errors
+    assert outs[1]["handle"].domain_id != outs[2]["handle"].domain_id
+    assert not set(outs[1]["payloads"]) & set(outs[2]["payloads"])  # distinguishable runs
+    for run, out in outs.items():
+        assert out["result"] is not None, "the player did not finish"
+        assert out["result"].ok and out["result"].reason == "node 'player' finished"
+        assert out["result"].escalated == {}  # the recorder finished on SIGINT
+        # the collector saw exactly this run's samples, in order, byte-identical
+        assert out["got"] == out["payloads"]
+        # and so did the recorder
+        with BagReader(out["out"]) as bag:
+            recorded = [m.data for m in bag.messages()]
+        assert recorded == out["payloads"]
+        assert out["handle"].processes_alive() == []
+        assert all(gone(pid) for pid in out["pids"].values())
+
+
+def test_yaml_graph_with_namespace_remappings_and_parameters(tmp_path):
+    """A graph file: parameters reach the node, remappings and namespaces apply."""
+    token = uuid.uuid4().hex
+    path = tmp_path / "graph.yaml"
+    path.write_text(f"""\
+name: remapped
+nodes:
+  - name: speaker
+    namespace: /lab
+    script: {HELPERS / 'token_talker.py'}
+    parameters: {{token: "{token}", rate_hz: 40.0}}
+    remappings: {{/test/joint_states: /lab/js}}
+  - name: relay
+    script: {HELPERS / 'relay.py'}
+    remappings: ["/test/joint_states:=/lab/js", "/test/relayed:=/lab/relayed"]
+""")
+    with launch_graph(path, [("/lab/js", JointState), Topic("/lab/relayed", JointState,
+                                                           subscribers=False)],
+                      timeout=60) as g:
+        relayed = g.collector.wait_for("/lab/relayed", 10, timeout=30)
+        js = g.collector.wait_for("/lab/js", 10, timeout=30)
+        assert sorted(g.collector.node_names()) == ["/lab/speaker", "/relay"]
+        assert any(f"token={token!r} rate_hz=40.0" in line for line in g.output("speaker"))
+    assert_talker_messages(js, token)
+    assert_relayed_messages(relayed, token)
+    assert g.processes_alive() == []

@@ -372,12 +372,14 @@ def test_process_groups_are_swept():
         children = {name: int(next(line.split()[-1] for line in sink.of(name)
                                    if line.startswith("child pid")))
                     for name in ("parent", "quitter")}
-        # the quitter exits on its own; its orphaned child must not survive it
-        assert wait_gone([run.pids["quitter"], children["quitter"]]) == []
+        # the quitter exits on its own; its orphaned child must not survive it (once killed,
+        # the orphan is init's to reap: a zombie counts as ended)
+        assert wait_gone([run.pids["quitter"]]) == []
+        assert wait_gone([children["quitter"]], check=not_running) == []
         assert run.running
         assert not gone(children["parent"])
         run.stop()
-    assert wait_gone([children["parent"]]) == []
+    assert wait_gone([children["parent"]], check=not_running) == []
     assert run.processes_alive() == []
 
 
@@ -440,8 +442,7 @@ def test_ctrl_c_of_arm_launch_stops_every_node(tmp_path):
         t.join(timeout=10)
     assert rc == EXIT_INTERRUPTED
     assert "[launch] interrupted: stopping every node (Ctrl-C again to kill)" in lines
-    assert lines[-1] == "[launch] graph 'graph' stopped: interrupted" or \
-        "[launch] graph 'graph' stopped: interrupted" in lines
+    assert "[launch] graph 'graph' stopped: interrupted" in lines
     pids = started_pids(lines)
     child = int(next(line.split()[-1] for line in lines if line.startswith("[one] child pid")))
     assert wait_gone([*pids.values(), child]) == []

@@ -15,16 +15,7 @@ from arm_bringup.bags import BagReader, verify
 from arm_bringup.process import process
 from arm_bringup.run import PER_SAMPLE, run
 
-ROOT = Path(__file__).resolve().parents[1]
-SAMPLE = ROOT / "bags" / "liverpool_collective_sample.csv"
-
-
-def _short_log(tmp_path: Path, rows: int) -> Path:
-    lines = SAMPLE.read_text().splitlines()
-    header = [i for i, line in enumerate(lines) if line.startswith("time,")][0]
-    path = tmp_path / "short.csv"
-    path.write_text("\n".join(lines[:header + 1 + rows]) + "\n")
-    return path
+from conftest import SAMPLE, short_log, unreachable_cockpit
 
 
 def _kinematics(bag: Path) -> dict[int, np.ndarray]:
@@ -40,7 +31,7 @@ def _kinematics(bag: Path) -> dict[int, np.ndarray]:
 @pytest.fixture(scope="module")
 def batch(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("live")
-    log = _short_log(tmp, 300)  # 3 s at 100 Hz -> 2991 samples at 1 kHz
+    log = short_log(tmp, 300)  # 3 s at 100 Hz -> 2991 samples at 1 kHz
     return log, _kinematics(process(log, tmp / "batch").output)
 
 
@@ -62,10 +53,8 @@ def test_live_graph_records_every_sample_and_equals_the_batch_path(batch, tmp_pa
 def test_a_dead_stage_fails_the_run_and_names_it(tmp_path):
     """An unreachable cockpit: the IK node reports ERROR and exits 1; the run fails, no
     sample is claimed, and what was recorded is kept."""
-    cockpit = (ROOT / "ros_ws/src/arm_ik/arm_ik/cockpits/collective.yaml").read_text()
-    far = tmp_path / "far.yaml"
-    far.write_text(cockpit.replace("pivot_m: [-0.038, 0.109, -0.587]", "pivot_m: [0.4, 0.109, -0.587]"))
-    log = _short_log(tmp_path, 30)
+    far = unreachable_cockpit(tmp_path)
+    log = short_log(tmp_path, 30)
     r = subprocess.run([sys.executable, "-m", "arm_bringup.cli", "run", str(log), "-o",
                         str(tmp_path / "live"), "--cockpit", str(far)], capture_output=True,
                        text=True, timeout=180)

@@ -17,16 +17,7 @@ from arm_bringup.logs import import_log
 from arm_bringup.process import BatchPipeline, CollectiveInput, ProcessingError, import_to_bag, process
 from arm_ik.cockpit import load_cockpit
 
-ROOT = Path(__file__).resolve().parents[1]
-SAMPLE = ROOT / "bags" / "liverpool_collective_sample.csv"
-
-
-def _short_log(tmp_path: Path, rows: int) -> Path:
-    lines = SAMPLE.read_text().splitlines()
-    header = [i for i, line in enumerate(lines) if line.startswith("time,")][0]
-    path = tmp_path / "short.csv"
-    path.write_text("\n".join(lines[:header + 1 + rows]) + "\n")
-    return path
+from conftest import SAMPLE, short_log, unreachable_cockpit
 
 
 def _arm(*args: str) -> subprocess.CompletedProcess:
@@ -53,7 +44,7 @@ def test_import_log_writes_the_trace_with_log_time_stamps(tmp_path):
 @pytest.fixture(scope="module")
 def short_run(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("process")
-    log = _short_log(tmp, 200)  # 2 s at 100 Hz -> ~2000 samples at 1 kHz
+    log = short_log(tmp, 200)  # 2 s at 100 Hz -> ~2000 samples at 1 kHz
     summary = process(log, tmp / "run")
     return log, summary
 
@@ -109,10 +100,8 @@ def test_existing_output_is_refused(short_run):
 
 
 def test_unreachable_grip_fails_cleanly_and_keeps_the_partial_output(tmp_path):
-    cockpit = (ROOT / "ros_ws/src/arm_ik/arm_ik/cockpits/collective.yaml").read_text()
-    far = tmp_path / "far.yaml"
-    far.write_text(cockpit.replace("pivot_m: [-0.038, 0.109, -0.587]", "pivot_m: [0.4, 0.109, -0.587]"))
-    log = _short_log(tmp_path, 20)
+    far = unreachable_cockpit(tmp_path)
+    log = short_log(tmp_path, 20)
     r = _arm("process", str(log), "-o", str(tmp_path / "out"), "--cockpit", str(far))
     assert r.returncode == 2, r.stderr
     assert r.stderr.startswith("arm: error: ") and r.stderr.count("\n") == 1

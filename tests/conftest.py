@@ -1,0 +1,27 @@
+"""Shared test helpers."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+SAMPLE = ROOT / "bags" / "liverpool_collective_sample.csv"
+COCKPIT_YAML = ROOT / "ros_ws" / "src" / "arm_ik" / "arm_ik" / "cockpits" / "collective.yaml"
+
+
+def short_log(tmp_path: Path, rows: int) -> Path:
+    """The shipped sample's comment header and its first ``rows`` samples (100 Hz rows)."""
+    lines = SAMPLE.read_text().splitlines()
+    header = [i for i, line in enumerate(lines) if line.startswith("time,")][0]
+    path = tmp_path / "short.csv"
+    path.write_text("\n".join(lines[:header + 1 + rows]) + "\n")
+    return path
+
+
+def unreachable_cockpit(tmp_path: Path) -> Path:
+    """The collective cockpit with its pivot moved 44 cm forward: the grip is out of reach."""
+    far = tmp_path / "far.yaml"
+    text = COCKPIT_YAML.read_text()
+    assert "pivot_m: [-0.038, 0.109, -0.587]" in text
+    far.write_text(text.replace("pivot_m: [-0.038, 0.109, -0.587]", "pivot_m: [0.4, 0.109, -0.587]"))
+    return far
