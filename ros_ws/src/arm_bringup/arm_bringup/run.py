@@ -5,8 +5,9 @@ Graph (separate processes, one exclusive ROS domain, localhost discovery):
     player (the log or bag, /inceptor/collective)  ->  arm_ik  ->  recorder (runs/<name>/)
                      \\______________________________________________/
 
-The player waits until the IK node and the recorder subscribe before it plays, so nothing is
-published into the void. Every pipeline topic is reliable with a queue deep enough for the
+The player starts only when the recorder subscribes to every IK output and the run's own
+monitor is matched with the IK node, and it waits until the IK node and the recorder subscribe
+to its topic before it plays: nothing is published before its readers exist. Every pipeline topic is reliable with a queue deep enough for the
 whole 60 s trace (:data:`arm_bringup.process.PIPELINE_DEPTH`), so a stage slower than the
 replay rate falls behind but loses nothing; the run then waits until the IK has answered every
 input sample. Drops are not assumed away: the recorded bag is counted afterwards, and a topic
@@ -26,7 +27,7 @@ from .bags import BagReader
 from .collective_msgs import TOPIC as INPUT_TOPIC
 from .errors import ArmBringupError
 from .launcher import Graph, NodeSpec
-from .process import read_collective
+from .process import PIPELINE_DEPTH, read_collective
 from .ros_env import DomainLease
 
 #: Topics of the live pipeline that the run records (all of them).
@@ -75,7 +76,9 @@ class RunSummary:
         return "\n".join(lines)
 
 
-def build_graph(input_path: Path, output: Path, rate: float, preset: str, cockpit: str) -> Graph:
+def build_graphs(input_path: Path, output: Path, rate: float, preset: str, cockpit: str
+                 ) -> tuple[Graph, Graph]:
+    """(pipeline graph: recorder and stages, player graph), started in that order."""
     recorder = NodeSpec("recorder", module="arm_bringup.recorder",
                         args=[*RECORDED, "-o", str(output)], rename=False)
     ik = NodeSpec("arm_ik", module="arm_ik.node",
@@ -84,14 +87,30 @@ def build_graph(input_path: Path, output: Path, rate: float, preset: str, cockpi
                       parameters={"bag": str(input_path), "rate": float(rate),
                                   "wait_for_subscribers": 2,
                                   "wait_for_subscribers_timeout": 60.0})
-    return Graph([recorder, ik, player], name="arm run")
+    return Graph([recorder, ik], name="arm run"), Graph([player], name="arm run player")
+
+
+def _wait_until_ready(collector, pipeline_run, timeout: float = 60.0) -> None:
+    """Until the recorder subscribes to every stage output and the monitor is matched."""
+    outputs = [t for t in RECORDED if t != INPUT_TOPIC]
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if pipeline_run.result is not None:
+            return
+        if collector.matched_publishers("/arm/joint_kinematics") >= 1 and all(
+                any(i.node_name == "arm_recorder" for i in collector.subscribers(t))
+                for t in outputs):
+            return
+        time.sleep(0.05)
+    raise RunError(f"the pipeline did not come up within {timeout:g} s (recorder and IK "
+                   "subscriptions not discovered)")
 
 
 def run(input_path: str | Path, output: str | Path | None = None, *, rate: float = 1.0,
         preset: str = "collective_pilot", cockpit: str = "collective",
         stall_timeout: float = 30.0, out=sys.stdout) -> RunSummary:
     """Run the live graph; returns the summary (``problems`` empty when nothing was lost)."""
-    from .testing import Collector
+    from .testing import Collector, collector_qos
 
     input_path = Path(input_path)
     src = read_collective(input_path)  # validates the input before any process starts
@@ -103,18 +122,20 @@ def run(input_path: str | Path, output: str | Path | None = None, *, rate: float
         raise RunError(f"{output}: output already exists (choose another name or remove it)")
     output.parent.mkdir(parents=True, exist_ok=True)
     span = (src.messages[-1][0] - src.messages[0][0]) * 1e-9 if n else 0.0
-    graph = build_graph(input_path, output, rate, preset, cockpit)
+    pipeline, player_graph = build_graphs(input_path, output, rate, preset, cockpit)
     problems: list[str] = []
     with DomainLease() as lease:
         print(f"arm run: ROS_DOMAIN_ID={lease.domain_id}: player -> arm_ik -> recorder, "
               f"{n} samples at rate {rate:g}", file=out, flush=True)
         collector = Collector(lease.domain_id)
-        graph_run = None
+        graph_run = player_run = None
         try:
             collector.subscribe("/arm/joint_kinematics", "trajectory_msgs/msg/JointTrajectory",
-                                raw=True)
+                                raw=True, qos=collector_qos(PIPELINE_DEPTH))
             start = time.monotonic()
-            graph_run = graph.start(lease.domain_id)
+            graph_run = pipeline.start(lease.domain_id)
+            _wait_until_ready(collector, graph_run)
+            player_run = player_graph.start(lease.domain_id)
             last, last_change = -1, time.monotonic()
             first_output = None
             while True:
@@ -127,7 +148,7 @@ def run(input_path: str | Path, output: str | Path | None = None, *, rate: float
                     problems.append(f"node '{graph_run.result.failed_node}' stopped: "
                                     f"{graph_run.result.reason}")
                     break
-                player_code = graph_run.exit_code("player")
+                player_code = player_run.exit_code("player")
                 if player_code not in (None, 0):
                     problems.append(f"player exited with code {player_code}")
                     break
@@ -142,12 +163,12 @@ def run(input_path: str | Path, output: str | Path | None = None, *, rate: float
             wall = end - start
             streaming = end - first_output if first_output is not None else float("nan")
         finally:
-            if graph_run is not None:
-                result = graph_run.stop("run complete")
+            results = [r.stop("run complete") for r in (player_run, graph_run) if r is not None]
             collector.close()
-        for name, code in result.exit_codes.items():
-            if code not in (0, None):
-                problems.append(f"{name} exited with code {code}")
+        for result in results:
+            for name, code in result.exit_codes.items():
+                if code not in (0, None):
+                    problems.append(f"{name} exited with code {code}")
     counts = {}
     if (output / "metadata.yaml").exists():
         counts = {t.name: t.count for t in BagReader(output).topics}
