@@ -6,6 +6,7 @@ with a per-run token in header.frame_id, relay republishes it with doubled posit
 
 import re
 import threading
+import time
 import uuid
 from pathlib import Path
 
@@ -34,6 +35,15 @@ def gone(pid: int) -> bool:
     return not Path(f"/proc/{pid}").exists()
 
 
+def eventually(get, expected, timeout=15.0):
+    """Node names behind endpoints are discovered after the endpoints (sometimes ~3 s later,
+    see arm_bringup.inspect_tools.DEFAULT_SPIN_TIME): poll for them."""
+    deadline = time.monotonic() + timeout
+    while (value := get()) != expected and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert value == expected
+
+
 def assert_talker_messages(msgs, token):
     assert msgs, "no messages"
     secs = [m.header.stamp.sec for m in msgs]
@@ -60,8 +70,10 @@ def run_and_collect(token: str, count: int = 30) -> dict:
     with launch_graph(talker_relay(token), wait_for_topics=TOPICS, timeout=60) as g:
         # the wait guarantees: the talker publishes, the relay subscribes, the collector is
         # matched on both topics
-        assert {i.node_name for i in g.collector.publishers(JS)} == {"talker"}
-        assert {i.node_name for i in g.collector.subscribers(JS)} == {"relay"}
+        assert g.collector.publishers(JS) and g.collector.subscribers(JS)
+        assert g.collector.matched_publishers(JS) == 1
+        eventually(lambda: {i.node_name for i in g.collector.publishers(JS)}, {"talker"})
+        eventually(lambda: {i.node_name for i in g.collector.subscribers(JS)}, {"relay"})
         js = g.collector.wait_for(JS, count, timeout=30)
         relayed = g.collector.wait_for(RELAYED, count, timeout=30)
         pids = dict(g.pids)
@@ -192,7 +204,7 @@ launched = graph_fixture(lambda: talker_relay(FIXTURE_TOKEN), TOPICS, timeout=60
 def test_pytest_fixture_factory(launched):
     msgs = launched.collector.wait_for(RELAYED, 5, timeout=30)
     assert_relayed_messages(msgs, FIXTURE_TOKEN)
-    assert sorted(launched.collector.node_names()) == ["/relay", "/talker"]
+    eventually(lambda: sorted(launched.collector.node_names()), ["/relay", "/talker"])
 
 
 # --------------------------------------------------------------------------------------------
@@ -201,7 +213,7 @@ def test_pytest_fixture_factory(launched):
 COLLECTIVE = "/inceptor/collective"
 
 
-def _collective_bag(path: Path, run: int, n: int = 200, period_ms: float = 2.0) -> list[bytes]:
+def _collective_bag(path: Path, run: int, n: int = 400, period_ms: float = 5.0) -> list[bytes]:
     """A bag of ``n`` collective samples whose stamps and angles are unique to ``run``."""
     from arm_bringup import collective_msgs
     from arm_bringup.bags import BagWriter, make_profile
@@ -234,7 +246,8 @@ def player_recorder_run(tmp: Path, run: int) -> dict:
                  args=[COLLECTIVE, "-o", str(tmp / f"out_{run}")]),
     ])
     with launch_graph(graph, [Topic(COLLECTIVE, JointTrajectory, raw=True)], timeout=60) as g:
-        assert {i.node_name for i in g.collector.subscribers(COLLECTIVE)} == {"arm_recorder"}
+        eventually(lambda: {i.node_name for i in g.collector.subscribers(COLLECTIVE)},
+                   {"arm_recorder"})
         got = g.collector.wait_for(COLLECTIVE, len(payloads), timeout=60)
         result = g.run.wait(timeout=60)  # the player finishing stops the recorder (SIGINT)
         pids = dict(g.pids)
@@ -296,7 +309,7 @@ nodes:
                       timeout=60) as g:
         relayed = g.collector.wait_for("/lab/relayed", 10, timeout=30)
         js = g.collector.wait_for("/lab/js", 10, timeout=30)
-        assert sorted(g.collector.node_names()) == ["/lab/speaker", "/relay"]
+        eventually(lambda: sorted(g.collector.node_names()), ["/lab/speaker", "/relay"])
         assert any(f"token={token!r} rate_hz=40.0" in line for line in g.output("speaker"))
     assert_talker_messages(js, token)
     assert_relayed_messages(relayed, token)

@@ -12,7 +12,8 @@ import sys
 
 from arm_model.errors import ArmModelError
 
-from . import cli_bag, cli_model, cli_play, cli_process, cli_run, cli_study
+from . import (cli_bag, cli_launch, cli_model, cli_play, cli_process, cli_run, cli_study,
+               cli_topic)
 
 #: Exit code for bad input (as argparse uses for bad arguments).
 EXIT_BAD_INPUT = 2
@@ -26,20 +27,12 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _input_errors() -> tuple[type[BaseException], ...]:
-    errors: list[type[BaseException]] = [ArmModelError]
-    try:
-        from .errors import ArmBringupError
-    except ImportError:
-        pass
-    else:
-        errors.append(ArmBringupError)
-    try:
-        from .bags.errors import BagError
-    except ImportError:
-        pass
-    else:
-        errors.append(BagError)
-    return tuple(errors)
+    from arm_ik.errors import IKError
+
+    from .bags.errors import BagError
+    from .errors import ArmBringupError
+
+    return (ArmModelError, ArmBringupError, BagError, IKError)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -52,6 +45,8 @@ def build_parser() -> argparse.ArgumentParser:
     cli_bag.register(sub)
     cli_play.register(sub)
     cli_run.register(sub)
+    cli_launch.register(sub)
+    cli_topic.register(sub)
     return parser
 
 
