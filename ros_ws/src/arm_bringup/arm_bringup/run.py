@@ -86,7 +86,10 @@ def build_graphs(input_path: Path, output: Path, rate: float, preset: str, cockp
     player = NodeSpec("player", module="arm_bringup.player", on_exit="ignore",
                       parameters={"bag": str(input_path), "rate": float(rate),
                                   "wait_for_subscribers": 2,
-                                  "wait_for_subscribers_timeout": 60.0})
+                                  "wait_for_subscribers_timeout": 60.0,
+                                  # a slower stage still holds unacknowledged samples when
+                                  # playback ends: the player must stay until it took them
+                                  "wait_acked_timeout": 3600.0})
     return Graph([recorder, ik], name="arm run"), Graph([player], name="arm run player")
 
 

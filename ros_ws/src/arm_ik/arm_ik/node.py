@@ -62,10 +62,27 @@ class IKNode(Node):
         }
         self.sent = {topic: 0 for topic in self.pubs}
         self.failed: Exception | None = None
-        self.create_subscription(JointTrajectory, INPUT_TOPIC, self.on_collective, qos)
+        self.sub = self.create_subscription(JointTrajectory, INPUT_TOPIC, self.on_collective, qos)
         self.get_logger().info(f"IK ready: {self.stage.hardware_id}, queue depth {depth}")
 
+    #: Messages taken per executor wake-up: rclpy's per-message executor round trip (about
+    #: 0.4 ms) would otherwise cost a third of the IK's own time per sample.
+    DRAIN_BATCH = 256
+
     def on_collective(self, msg: JointTrajectory) -> None:
+        """Solve the message, then the ones already queued behind it (in order)."""
+        self.solve(msg)
+        with self.sub.handle:
+            take = self.sub.handle.take_message
+            for _ in range(self.DRAIN_BATCH - 1):
+                if self.failed is not None:
+                    return
+                item = take(JointTrajectory, False)
+                if item is None:
+                    return
+                self.solve(item[0])
+
+    def solve(self, msg: JointTrajectory) -> None:
         if self.failed is not None:
             return
         stamp = ns_from_stamp(msg.header.stamp)
