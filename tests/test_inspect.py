@@ -239,7 +239,7 @@ def test_unknown_topic_is_a_one_line_error(graph):
 
 
 def _cli(graph, *args, timeout=60):
-    return subprocess.run([sys.executable, "-m", "arm_bringup.cli_topic", *args],
+    return subprocess.run([sys.executable, "-m", "arm_bringup.cli", *args],
                           env=graph.env, capture_output=True, text=True, timeout=timeout)
 
 

@@ -221,7 +221,7 @@ def test_missing_and_unreadable_graph_files(tmp_path):
 def test_cli_bad_graph_exits_2_with_one_line(tmp_path):
     path = tmp_path / "bad.yaml"
     path.write_text("nodes:\n  - {name: a, module: os, colour: red}\n")
-    res = subprocess.run([sys.executable, "-m", "arm_bringup.cli_launch", str(path)],
+    res = subprocess.run([sys.executable, "-m", "arm_bringup.cli", "launch", str(path)],
                          capture_output=True, text=True, timeout=60)
     assert res.returncode == 2
     assert res.stderr.count("\n") == 1 and "Traceback" not in res.stderr
@@ -396,7 +396,7 @@ def test_shutdown_policy_ends_graph_successfully():
 def _launcher_process(tmp_path, nodes_yaml):
     path = tmp_path / "graph.yaml"
     path.write_text(nodes_yaml)
-    proc = subprocess.Popen([sys.executable, "-m", "arm_bringup.cli_launch", str(path),
+    proc = subprocess.Popen([sys.executable, "-m", "arm_bringup.cli", "launch", str(path),
                              "--sigint-timeout", "3"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     lines = []

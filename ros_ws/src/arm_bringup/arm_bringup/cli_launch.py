@@ -10,9 +10,7 @@ nodes (exit status 130). A bad graph file raises :class:`arm_bringup.errors.Grap
 from __future__ import annotations
 
 import argparse
-import sys
 
-from .errors import ArmBringupError
 from .launcher import Graph, launch
 
 
@@ -58,22 +56,3 @@ def cmd_launch(args: argparse.Namespace) -> int:
     graph = Graph.from_yaml(args.graph)  # GraphError (one line, file named) before any start
     return launch(graph, domain_id=args.domain_id, sigint_timeout=args.sigint_timeout,
                   sigterm_timeout=args.sigterm_timeout)
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Stand-alone entry (``python -m arm_bringup.cli_launch GRAPH.yaml``), same behaviour as
-    ``arm launch``."""
-    parser = argparse.ArgumentParser(prog="arm")
-    register(parser.add_subparsers(dest="command", required=True))
-    args = parser.parse_args(["launch", *(sys.argv[1:] if argv is None else argv)])
-    try:
-        return int(args.func(args) or 0)
-    except ArmBringupError as exc:
-        print(f"arm: error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        return 130
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -16,10 +16,8 @@ See :mod:`arm_bringup.inspect_tools` for the output formats.
 from __future__ import annotations
 
 import argparse
-import sys
 
 from . import inspect_tools as it
-from .errors import ArmBringupError
 
 
 def _positive_int(text: str) -> int:
@@ -143,24 +141,3 @@ def cmd_topic_hz(args: argparse.Namespace) -> int:
 def cmd_node_list(args: argparse.Namespace) -> int:
     it.node_list(count=args.count_nodes, include_hidden=args.all, spin_time=args.spin_time)
     return 0
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Stand-alone entry (``python -m arm_bringup.cli_topic topic list``), behaving as `arm`:
-    bad input is one line ``arm: error: ...`` and exit status 2."""
-    parser = argparse.ArgumentParser(prog="arm")
-    register(parser.add_subparsers(dest="command", required=True))
-    args = parser.parse_args(argv)
-    try:
-        return int(args.func(args) or 0)
-    except ArmBringupError as exc:
-        print(f"arm: error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        return 130
-    except BrokenPipeError:
-        return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())
