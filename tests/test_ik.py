@@ -243,3 +243,16 @@ def test_stage_counts_missing_input_samples():
 
     status = stage.report(6_000_000).status[0]
     assert status.level == DiagnosticStatus.WARN and "2 input samples missing" in status.message
+
+
+def test_stage_rejects_a_pilot_on_the_wrong_side_and_uses_the_stated_sample_rate():
+    from arm_ik.errors import IKError
+    from arm_ik.stage import IKStage
+
+    with pytest.raises(IKError, match="held with the left hand"):
+        IKStage(side="right")
+    stage = IKStage(side="left", sample_rate=1000.0)
+    ref = stage.cockpit.reference_angle
+    for k in (0, 2, 3):  # sample 1 missing: detected although the first gap is the only one
+        stage.process(k * 1_000_000, ref, 0.0, 0.0)
+    assert stage.stats.drops == 1

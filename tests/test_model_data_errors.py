@@ -209,3 +209,41 @@ def test_bad_placement(arm):
         ArmModel.preset("thesis_reference", trunk_rotation=np.diag([1.0, 1.0, -1.0]))
     with pytest.raises(ArmModelError, match="rotation"):
         ArmModel.preset("thesis_reference", trunk_rotation=2 * np.eye(3))
+
+
+# ------------------------------------------------------------------ through the arm CLI
+def _arm_cli(*args):
+    import subprocess
+    import sys
+
+    return subprocess.run([sys.executable, "-m", "arm_bringup.cli", *args],
+                          capture_output=True, text=True, timeout=60)
+
+
+@pytest.mark.parametrize("edit,needle", [
+    (("L0_mm: 159, F0_N: 1142.6", "L0_mm: abc, F0_N: 1142.6"), "'muscles[2].L0_mm': expected a number"),
+    (("L0_mm: 159, F0_N: 1142.6", "F0_N: 1142.6"), "'muscles[2].L0_mm': missing"),
+])
+def test_cli_bad_model_yaml_is_one_line_exit_2(tmp_path, edit, needle):
+    from arm_model.data import data_path
+
+    text = data_path("muscles.yaml").read_text()
+    assert edit[0] in text
+    (tmp_path / "muscles.yaml").write_text(text.replace(edit[0], edit[1]))
+    for command in (["model", "info"], ["urdf"], ["model", "posture"]):
+        r = _arm_cli(*command, "--model-data", str(tmp_path))
+        assert r.returncode == 2, (command, r.stderr)
+        assert r.stderr.count("\n") == 1 and "Traceback" not in r.stderr
+        assert str(tmp_path / "muscles.yaml") in r.stderr and needle in r.stderr
+        assert r.stdout == ""
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["model", "info", "--preset", "giant"], "unknown preset 'giant'"),
+    (["model", "info", "--side", "middle"], "unknown side 'middle'"),
+    (["urdf", "--preset", "giant"], "unknown preset 'giant'"),
+])
+def test_cli_unknown_preset_or_side_is_one_line_exit_2(args, needle):
+    r = _arm_cli(*args)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and needle in r.stderr
+    assert "Traceback" not in r.stderr

@@ -20,6 +20,9 @@ def _add_model_args(p: argparse.ArgumentParser) -> None:
                    help="thesis_reference, collective_pilot, ectomorph or endomorph "
                         "(default: collective_pilot)")
     p.add_argument("--side", default="left", help="left or right (default: left)")
+    p.add_argument("--model-data", type=Path, metavar="DIR",
+                   help="folder with edited copies of the model YAML files (segments, "
+                        "geometry, muscles, joints); missing ones are the shipped data")
 
 
 def register(subparsers) -> None:
@@ -88,7 +91,7 @@ def describe(model: ArmModel) -> str:
 
 
 def cmd_model_info(args: argparse.Namespace) -> int:
-    print(describe(ArmModel.preset(args.preset, args.side)))
+    print(describe(ArmModel.preset(args.preset, args.side, data_dir=args.model_data)))
     return 0
 
 
@@ -96,13 +99,14 @@ def cmd_model_info(args: argparse.Namespace) -> int:
 NOMINAL_GUESS = np.radians([-30.0, 88.0, -20.0, -30.0, 50.0, 20.0, 0.0])
 
 
-def initial_posture(preset: str, cockpit_name: str, percent: float = 0.0):
+def initial_posture(preset: str, cockpit_name: str, percent: float = 0.0,
+                    data_dir: Path | None = None):
     """(model placed in the cockpit, cockpit, posture q) at ``percent`` of lever travel."""
     from arm_ik.cockpit import load_cockpit
     from arm_ik.tracker import LeverIK
 
     cockpit = load_cockpit(cockpit_name)
-    ik = LeverIK(ArmModel.preset(preset, cockpit.side), cockpit)
+    ik = LeverIK(ArmModel.preset(preset, cockpit.side, data_dir=data_dir), cockpit)
     q = ik.initial_posture(cockpit.angle_from_percent(percent), NOMINAL_GUESS)
     return ik.model, cockpit, q
 
@@ -126,13 +130,13 @@ def describe_posture(model: ArmModel, cockpit, q, percent: float) -> str:
 
 
 def cmd_model_posture(args: argparse.Namespace) -> int:
-    model, cockpit, q = initial_posture(args.preset, args.cockpit, args.percent)
+    model, cockpit, q = initial_posture(args.preset, args.cockpit, args.percent, args.model_data)
     print(describe_posture(model, cockpit, q, args.percent))
     return 0
 
 
 def cmd_urdf(args: argparse.Namespace) -> int:
-    text = ArmModel.preset(args.preset, args.side).to_urdf()
+    text = ArmModel.preset(args.preset, args.side, data_dir=args.model_data).to_urdf()
     if args.output is None:
         sys.stdout.write(text)
         return 0

@@ -1,8 +1,10 @@
 """The IK node: ``/inceptor/collective`` in; joint states, joint kinematics, markers and
 diagnostics out (SPEC sections 6, 10). A thin adapter around :class:`arm_ik.stage.IKStage`.
 
-Parameters: ``preset`` (collective_pilot), ``cockpit`` (collective), ``w_q``, ``w_qd``,
-``w_qdd`` (IK weights, thesis eqs. 3.14, 3.22, 3.27), ``marker_rate`` [Hz of sample time],
+Parameters: ``preset`` (collective_pilot), ``side`` ("" = the cockpit's; a mismatch is an
+error), ``cockpit`` (collective), ``sample_rate`` [Hz] of the input (0 = from the first two
+stamps; drops are counted against it), ``w_q``, ``w_qd``, ``w_qdd`` (IK weights, thesis eqs.
+3.14, 3.22, 3.27), ``marker_rate`` [Hz of sample time],
 ``queue_depth`` (reliable KEEP_LAST depth of every pipeline topic, large enough that the
 player never overruns a slower stage unnoticed).
 
@@ -44,7 +46,9 @@ class IKNode(Node):
     def __init__(self) -> None:
         super().__init__("arm_ik")
         preset = self.declare_parameter("preset", "collective_pilot").value
+        side = self.declare_parameter("side", "").value
         cockpit = self.declare_parameter("cockpit", "collective").value
+        sample_rate = float(self.declare_parameter("sample_rate", 0.0).value)
         defaults = IKWeights()
         weights = IKWeights(w_q=self.declare_parameter("w_q", defaults.w_q).value,
                             w_qd=self.declare_parameter("w_qd", defaults.w_qd).value,
@@ -52,7 +56,8 @@ class IKNode(Node):
         marker_rate = float(self.declare_parameter("marker_rate", 30.0).value)
         depth = int(self.declare_parameter("queue_depth", 100000).value)
         self.stage = st.IKStage(preset, cockpit, weights,
-                                marker_period=1.0 / marker_rate if marker_rate > 0 else 0.0)
+                                marker_period=1.0 / marker_rate if marker_rate > 0 else 0.0,
+                                side=side, sample_rate=sample_rate)
         qos = pipeline_qos(depth)
         self.pubs = {
             st.TOPIC_JOINT_STATES: self.create_publisher(JointState, st.TOPIC_JOINT_STATES, qos),
@@ -110,7 +115,11 @@ def main(args: list[str] | None = None) -> int:
     node = None
     status = 0
     try:
-        node = IKNode()
+        try:
+            node = IKNode()
+        except (IKError, ArmModelError) as exc:  # bad parameters: one line, no traceback
+            print(f"arm_ik: error: {exc}", file=sys.stderr)
+            return 2
         while rclpy.ok() and node.failed is None:
             rclpy.spin_once(node, timeout_sec=0.1)
         if node.failed is not None:

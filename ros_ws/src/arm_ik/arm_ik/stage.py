@@ -50,12 +50,20 @@ class IKStage:
         weights: IK weights.
         marker_period: Sample-time period of the marker output [s] (0: every sample).
         diagnostics_period: Sample-time period of the diagnostics [s].
+        side: The arm expected to hold the cockpit's grip ("" = the cockpit's side); a
+            mismatch is an error, not a silently mirrored pilot.
+        sample_rate: Input sample rate [Hz] the drop count compares stamps against (0: the
+            period between the first two samples).
     """
 
     def __init__(self, preset: str = "collective_pilot", cockpit: str = "collective",
                  weights: IKWeights = IKWeights(), marker_period: float = 1.0 / 30.0,
-                 diagnostics_period: float = 1.0) -> None:
+                 diagnostics_period: float = 1.0, side: str = "",
+                 sample_rate: float = 0.0) -> None:
         self.cockpit = load_cockpit(cockpit)
+        if side and side != self.cockpit.side:
+            raise IKError(f"cockpit {self.cockpit.name!r} is held with the {self.cockpit.side} "
+                          f"hand, not the {side} one")
         self.ik = LeverIK(ArmModel.preset(preset, self.cockpit.side), self.cockpit, weights)
         self.model = self.ik.model
         self.names = self.model.joint_names
@@ -65,7 +73,7 @@ class IKStage:
         self.stats = StageStats()
         self._started = False
         self._last_stamp: int | None = None
-        self._period_ns: int | None = None
+        self._period_ns: int | None = int(round(1e9 / sample_rate)) if sample_rate > 0 else None
         self._next_marker: int | None = None
         self._next_diag: int | None = None
 

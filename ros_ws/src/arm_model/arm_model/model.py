@@ -39,9 +39,28 @@ SIDES = ("left", "right")
 BODY_NAMES = ("trunk", "humerus", "ulna", "radius", "hand")
 
 
-@lru_cache(maxsize=1)
+DATA_FILES = ("segments.yaml", "geometry.yaml", "muscles.yaml", "joints.yaml")
+
+
+@lru_cache(maxsize=4)
+def _model_data(data_dir: str | None = None):
+    """(presets, geometry, muscles, joints) from the shipped data, or from ``data_dir``
+    (a folder with the four files of :data:`DATA_FILES`, e.g. an edited copy of the shipped
+    ones; a file missing there is taken from the shipped data)."""
+    from pathlib import Path
+
+    def path(name):
+        if data_dir is None:
+            return None
+        candidate = Path(data_dir) / name
+        return candidate if candidate.exists() else None
+
+    return (load_presets(path("segments.yaml")), load_geometry(path("geometry.yaml")),
+            load_muscles(path("muscles.yaml")), load_joints(path("joints.yaml")))
+
+
 def _shipped_data():
-    return load_presets(), load_geometry(), load_muscles(), load_joints()
+    return _model_data(None)
 
 
 def preset_names() -> list[str]:
@@ -106,14 +125,19 @@ class ArmModel:
 
     # ----------------------------------------------------------------- construction
     @classmethod
-    def preset(cls, name: str, side: str = "right", **placement) -> "ArmModel":
+    def preset(cls, name: str, side: str = "right", data_dir: str | None = None,
+               **placement) -> "ArmModel":
         """Build a shipped preset (``thesis_reference``, ``collective_pilot``, ``ectomorph``,
         ``endomorph``) for ``side`` (``"left"`` or ``"right"``).
 
         Keyword arguments (``shoulder``, ``trunk_rotation``, ``gravity``) place the arm in the
         cockpit; defaults: shoulder at the origin, trunk aligned with the world, standard gravity.
+        ``data_dir`` reads the model data from a folder of edited copies of the shipped YAML
+        files instead (any of ``segments.yaml``, ``geometry.yaml``, ``muscles.yaml``,
+        ``joints.yaml``; the others stay the shipped ones).
         """
-        presets, geometry, muscles, joints = _shipped_data()
+        presets, geometry, muscles, joints = _model_data(
+            None if data_dir is None else str(data_dir))
         if name not in presets:
             raise UnknownPresetError(name, list(presets))
         if side not in SIDES:
