@@ -27,7 +27,7 @@ from .bags import BagReader
 from .collective_msgs import TOPIC as INPUT_TOPIC
 from .errors import ArmBringupError
 from .launcher import Graph, NodeSpec
-from .process import PIPELINE_DEPTH, read_collective
+from .process import read_collective
 from .ros_env import DomainLease
 
 #: Topics of the live pipeline that the run records (all of them).
@@ -54,14 +54,14 @@ class RunSummary:
 
     @property
     def real_time_factor(self) -> float:
-        """Sample time per wall time from the first to the last IK output (start-up excluded)."""
+        """Sample time per wall time from the first to the last IK report (start-up excluded)."""
         return self.sample_duration_s / self.streaming_s if self.streaming_s > 0 else float("nan")
 
     def text(self) -> str:
         lines = [f"run recorded to {self.output} (ROS_DOMAIN_ID {self.domain_id})",
                  f"  input: {self.input_samples} samples, {self.sample_duration_s:.3f} s of "
                  f"sample time; wall time {self.wall_s:.1f} s, of which {self.streaming_s:.1f} s "
-                 f"from the first to the last IK output (real-time factor "
+                 f"from the first to the last IK progress report (real-time factor "
                  f"{self.real_time_factor:.2f})",
                  f"  {'topic':<26} {'recorded':>9} {'expected':>9} {'dropped':>8}"]
         for topic in RECORDED:
@@ -89,8 +89,25 @@ def build_graphs(input_path: Path, output: Path, rate: float, preset: str, cockp
                                   "wait_for_subscribers_timeout": 60.0,
                                   # a slower stage still holds unacknowledged samples when
                                   # playback ends: the player must stay until it took them
-                                  "wait_acked_timeout": 3600.0})
+                                  "wait_acked_timeout": 3600.0,
+                                  # 1 kHz needs ~1 ms precision, not the default 0.3 ms
+                                  # spin-wait (30 % of a core the stages need)
+                                  "spin_threshold_us": 50.0})
     return Graph([recorder, ik], name="arm run"), Graph([player], name="arm run player")
+
+
+def _ik_progress(collector) -> tuple[int, str]:
+    """(samples solved, error message or "") from the IK node's latest diagnostics."""
+    from arm_ik.stage import DIAGNOSTIC_NAME
+    from diagnostic_msgs.msg import DiagnosticStatus
+
+    for msg in reversed(collector.messages("/diagnostics")):
+        for status in msg.status:
+            if status.name == DIAGNOSTIC_NAME:
+                values = {kv.key: kv.value for kv in status.values}
+                error = status.message if status.level == DiagnosticStatus.ERROR else ""
+                return int(values.get("samples_solved", 0)), error
+    return 0, ""
 
 
 def _wait_until_ready(collector, pipeline_run, timeout: float = 60.0) -> None:
@@ -100,7 +117,7 @@ def _wait_until_ready(collector, pipeline_run, timeout: float = 60.0) -> None:
     while time.monotonic() < deadline:
         if pipeline_run.result is not None:
             return
-        if collector.matched_publishers("/arm/joint_kinematics") >= 1 and all(
+        if collector.matched_publishers("/diagnostics") >= 1 and all(
                 any(i.node_name == "arm_recorder" for i in collector.subscribers(t))
                 for t in outputs):
             return
@@ -133,8 +150,10 @@ def run(input_path: str | Path, output: str | Path | None = None, *, rate: float
         collector = Collector(lease.domain_id)
         graph_run = player_run = None
         try:
-            collector.subscribe("/arm/joint_kinematics", "trajectory_msgs/msg/JointTrajectory",
-                                raw=True, qos=collector_qos(PIPELINE_DEPTH))
+            # Progress from the IK's diagnostics (a few per second), not from its 1 kHz output:
+            # a third subscriber to that would take a core's worth of rclpy callbacks.
+            collector.subscribe("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray",
+                                qos=collector_qos(1000))
             start = time.monotonic()
             graph_run = pipeline.start(lease.domain_id)
             _wait_until_ready(collector, graph_run)
@@ -142,7 +161,10 @@ def run(input_path: str | Path, output: str | Path | None = None, *, rate: float
             last, last_change = -1, time.monotonic()
             first_output = None
             while True:
-                done = collector.count("/arm/joint_kinematics")
+                done, error = _ik_progress(collector)
+                if error:
+                    problems.append(f"arm_ik: {error}")
+                    break
                 if done and first_output is None:
                     first_output = time.monotonic()
                 if done >= n:
@@ -159,7 +181,7 @@ def run(input_path: str | Path, output: str | Path | None = None, *, rate: float
                     last, last_change = done, time.monotonic()
                 elif time.monotonic() - last_change > stall_timeout:
                     problems.append(f"no progress for {stall_timeout:g} s at {done}/{n} "
-                                    "IK outputs")
+                                    "samples solved by the IK")
                     break
                 time.sleep(0.05)
             end = time.monotonic()

@@ -67,12 +67,17 @@ class IKNode(Node):
         }
         self.sent = {topic: 0 for topic in self.pubs}
         self.failed: Exception | None = None
+        self._reported = 0
+        self.create_timer(self.PROGRESS_PERIOD, self.report_progress)
         self.sub = self.create_subscription(JointTrajectory, INPUT_TOPIC, self.on_collective, qos)
         self.get_logger().info(f"IK ready: {self.stage.hardware_id}, queue depth {depth}")
 
     #: Messages taken per executor wake-up: rclpy's per-message executor round trip (about
     #: 0.4 ms) would otherwise cost a third of the IK's own time per sample.
     DRAIN_BATCH = 256
+
+    #: Wall-time period of the progress report on /diagnostics [s].
+    PROGRESS_PERIOD = 0.25
 
     def on_collective(self, msg: JointTrajectory) -> None:
         """Solve the message, then the ones already queued behind it (in order)."""
@@ -86,6 +91,17 @@ class IKNode(Node):
                 if item is None:
                     return
                 self.solve(item[0])
+
+    def report_progress(self) -> None:
+        """Diagnostics whenever samples were solved since the last report (wall-clock timer),
+        besides the ones at sample-time intervals: a supervisor (`arm run`) follows the
+        progress from them instead of subscribing to the 1 kHz outputs."""
+        solved = self.stage.stats.solved
+        if self.failed is None and solved != self._reported:
+            self._reported = solved
+            self.pubs[st.TOPIC_DIAGNOSTICS].publish(
+                self.stage.report(self.stage.last_stamp_ns or 0))
+            self.sent[st.TOPIC_DIAGNOSTICS] += 1
 
     def solve(self, msg: JointTrajectory) -> None:
         if self.failed is not None:

@@ -77,6 +77,11 @@ class IKStage:
         self._next_marker: int | None = None
         self._next_diag: int | None = None
 
+    @property
+    def last_stamp_ns(self) -> int | None:
+        """Stamp of the last sample received."""
+        return self._last_stamp
+
     def _count_drops(self, stamp_ns: int) -> None:
         if self._last_stamp is not None:
             gap = stamp_ns - self._last_stamp
