@@ -186,6 +186,12 @@ def run(input_path: str | Path, output: str | Path | None = None, *, rate: float
                 time.sleep(0.05)
             end = time.monotonic()
             wall = end - start
+            # The player ends by itself once its last samples are acknowledged; stopping it
+            # earlier would report a signal instead of its summary.
+            deadline = time.monotonic() + 30.0
+            while not problems and player_run.exit_code("player") is None \
+                    and time.monotonic() < deadline:
+                time.sleep(0.05)
             streaming = end - first_output if first_output is not None else float("nan")
         finally:
             results = [r.stop("run complete") for r in (player_run, graph_run) if r is not None]
