@@ -35,6 +35,7 @@ bench: $(STAMP)
 	$(BIN)/python bench/bench_model.py
 	$(BIN)/python bench/bench_ik.py
 	$(BIN)/python bench/bench_recorder.py
+	$(BIN)/python bench/bench_player.py
 
 clean:
 	rm -rf $(VENV) runs .pytest_cache
