@@ -95,14 +95,11 @@ def cmd_model_info(args: argparse.Namespace) -> int:
     return 0
 
 
-#: Nominal guess of the arm at the grip: upper arm alongside the trunk, elbow bent, forearm neutral.
-NOMINAL_GUESS = np.radians([-30.0, 88.0, -20.0, -30.0, 50.0, 20.0, 0.0])
-
-
 def initial_posture(preset: str, cockpit_name: str, percent: float = 0.0,
                     data_dir: Path | None = None):
     """(model placed in the cockpit, cockpit, posture q) at ``percent`` of lever travel."""
     from arm_ik.cockpit import load_cockpit
+    from arm_ik.stage import NOMINAL_GUESS
     from arm_ik.tracker import LeverIK
 
     cockpit = load_cockpit(cockpit_name)

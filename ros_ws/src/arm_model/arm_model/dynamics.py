@@ -53,22 +53,30 @@ def _body_terms(frames: Frames, inertial: InertialParameters):
     return com_world, jv, jw, iw
 
 
-def mass_matrix(frames: Frames, inertial: InertialParameters) -> NDArray[np.float64]:
-    """Joint-space mass matrix M(q) [kg m^2], shape (7, 7), symmetric positive definite."""
-    _, jv, jw, iw = _body_terms(frames, inertial)
+def _mass(inertial: InertialParameters, jv, jw, iw) -> NDArray[np.float64]:
     m = np.einsum("b,bki,bkj->ij", inertial.mass, jv, jv)
     m += np.einsum("bki,bkl,blj->ij", jw, iw, jw)
     return 0.5 * (m + m.T)
+
+
+def _gravity(inertial: InertialParameters, jv, gravity, base_acceleration) -> NDArray[np.float64]:
+    field = np.asarray(gravity, dtype=float)
+    if base_acceleration is not None:
+        field = field - np.asarray(base_acceleration, dtype=float)
+    return -np.einsum("b,bki,k->i", inertial.mass, jv, field)
+
+
+def mass_matrix(frames: Frames, inertial: InertialParameters) -> NDArray[np.float64]:
+    """Joint-space mass matrix M(q) [kg m^2], shape (7, 7), symmetric positive definite."""
+    _, jv, jw, iw = _body_terms(frames, inertial)
+    return _mass(inertial, jv, jw, iw)
 
 
 def gravity_torque(frames: Frames, inertial: InertialParameters, gravity: NDArray[np.float64],
                    base_acceleration: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
     """Generalized gravity (and base-acceleration) torque g(q) [N m], shape (7,)."""
     _, jv, _, _ = _body_terms(frames, inertial)
-    field = np.asarray(gravity, dtype=float)
-    if base_acceleration is not None:
-        field = field - np.asarray(base_acceleration, dtype=float)
-    return -np.einsum("b,bki,k->i", inertial.mass, jv, field)
+    return _gravity(inertial, jv, gravity, base_acceleration)
 
 
 def inverse_dynamics(frames: Frames, inertial: InertialParameters, qd: NDArray[np.float64],
@@ -78,18 +86,13 @@ def inverse_dynamics(frames: Frames, inertial: InertialParameters, qd: NDArray[n
                                 NDArray[np.float64]]:
     """Return (tau, M, h, g): joint torques M qdd + h + g and their parts (SI, see module doc)."""
     com_world, jv, jw, iw = _body_terms(frames, inertial)
-    m = np.einsum("b,bki,bkj->ij", inertial.mass, jv, jv)
-    m += np.einsum("bki,bkl,blj->ij", jw, iw, jw)
-    m = 0.5 * (m + m.T)
+    m = _mass(inertial, jv, jw, iw)
     hv = point_bias(point_hessians(frames, MOVING_BODIES, com_world), qd)  # (4, 3)
     h = np.einsum("b,bki,bk->i", inertial.mass, jv, hv)
     for k, body in enumerate(MOVING_BODIES):
         w = jw[k] @ qd
         h += jw[k].T @ (iw[k] @ angular_bias(frames, body, qd) + np.cross(w, iw[k] @ w))
-    field = np.asarray(gravity, dtype=float)
-    if base_acceleration is not None:
-        field = field - np.asarray(base_acceleration, dtype=float)
-    g = -np.einsum("b,bki,k->i", inertial.mass, jv, field)
+    g = _gravity(inertial, jv, gravity, base_acceleration)
     return m @ qdd + h + g, m, h, g
 
 

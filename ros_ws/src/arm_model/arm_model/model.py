@@ -297,12 +297,18 @@ class ArmModel:
         """Lengthening velocities dl/dt = L qd [m/s], shape (25,)."""
         return self.muscle_length_jacobian(q) @ _as_vector(qd, 7, "qd")
 
+    def _muscles(self, q: ArrayLike, qd: ArrayLike, a: ArrayLike
+                 ) -> tuple[MuscleGeometry, muscle_law.MuscleState]:
+        """Length geometry (no Hessians) and muscle-law state at one posture and velocity."""
+        geo = self.muscle_geometry(q, hessian=False)
+        state = muscle_law.evaluate(geo.lengths, geo.jacobian @ _as_vector(qd, 7, "qd"),
+                                    np.broadcast_to(np.asarray(a, dtype=float), (25,)),
+                                    self.params.optimal_length, self.params.peak_force)
+        return geo, state
+
     def muscle_state(self, q: ArrayLike, qd: ArrayLike, a: ArrayLike) -> muscle_law.MuscleState:
         """Muscle forces and their derivatives for activations ``a`` (25,) (or a scalar)."""
-        geo = self.muscle_geometry(q, hessian=False)
-        return muscle_law.evaluate(geo.lengths, geo.jacobian @ _as_vector(qd, 7, "qd"),
-                                   np.broadcast_to(np.asarray(a, dtype=float), (25,)),
-                                   self.params.optimal_length, self.params.peak_force)
+        return self._muscles(q, qd, a)[1]
 
     def muscle_forces(self, q: ArrayLike, qd: ArrayLike, a: ArrayLike) -> NDArray[np.float64]:
         """Muscle tensions F [N], shape (25,)."""
@@ -314,11 +320,7 @@ class ArmModel:
         A tension shortens its muscle, so it does positive work on joint motions with
         :math:`\dot l < 0`; hence the minus sign.
         """
-        geo = self.muscle_geometry(q, hessian=False)
-        qd = _as_vector(qd, 7, "qd")
-        state = muscle_law.evaluate(geo.lengths, geo.jacobian @ qd,
-                                    np.broadcast_to(np.asarray(a, dtype=float), (25,)),
-                                    self.params.optimal_length, self.params.peak_force)
+        geo, state = self._muscles(q, qd, a)
         return -geo.jacobian.T @ state.force
 
     # ----------------------------------------------------------------- dynamics
