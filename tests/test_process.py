@@ -123,7 +123,8 @@ def test_shipped_sample_residuals_and_rates():
     pipeline = BatchPipeline()
     stage = pipeline.ik
     q, qd, qdd = [], [], []
-    for topic, _, data in pipeline.run(CollectiveInput(SAMPLE, list(trace_messages(trace)))):
+    for topic, _, data in pipeline.run(CollectiveInput.from_payloads(
+            SAMPLE, (data for _, data in trace_messages(trace)))):
         if topic == "/arm/joint_kinematics":
             p = deserialize_message(data, JointTrajectory).points[0]
             q.append(p.positions), qd.append(p.velocities), qdd.append(p.accelerations)

@@ -21,7 +21,8 @@ from pathlib import Path
 
 from .cdr import serialize
 from .bags import BagReader, BagWriter, dump_profiles, make_profile
-from .collective_msgs import MSG_TYPE, TOPIC, deserialize_collective, trace_messages
+from .collective_msgs import (MSG_TYPE, TOPIC, CollectiveSample, deserialize_collective,
+                              trace_messages)
 from .errors import ArmBringupError
 from .logs import import_log
 
@@ -42,11 +43,21 @@ class ProcessingError(ArmBringupError):
 
 @dataclass
 class CollectiveInput:
-    """The samples of ``/inceptor/collective`` and where they came from."""
+    """The samples of ``/inceptor/collective`` and where they came from.
+
+    ``messages`` pairs each decoded sample with its serialized JointTrajectory, so the stages
+    read the numbers once and the bag gets the exact bytes."""
 
     path: Path
-    messages: list[tuple[int, bytes]]  # (stamp ns, serialized JointTrajectory)
+    messages: list[tuple[CollectiveSample, bytes]]
     metadata: dict[str, str] = field(default_factory=dict)
+
+    @classmethod
+    def from_payloads(cls, path: Path, payloads, metadata: dict[str, str] | None = None
+                      ) -> "CollectiveInput":
+        """From serialized messages (an iterable of bytes), decoding each once."""
+        return cls(path, [(deserialize_collective(data), data) for data in payloads],
+                   dict(metadata or {}))
 
 
 def read_collective(path: str | os.PathLike, rate_hz: float = 1000.0) -> CollectiveInput:
@@ -54,10 +65,11 @@ def read_collective(path: str | os.PathLike, rate_hz: float = 1000.0) -> Collect
     path = Path(path)
     if path.suffix.lower() == ".csv":
         trace = import_log(path, rate_hz=rate_hz)
-        return CollectiveInput(path, list(trace_messages(trace)), dict(trace.source))
+        return CollectiveInput.from_payloads(path, (data for _, data in trace_messages(trace)),
+                                             trace.source)
     bag = BagReader(path)
-    msgs = [(deserialize_collective(m.data).stamp_ns, m.data) for m in bag.messages([TOPIC])]
-    return CollectiveInput(path, msgs, dict(bag.custom_metadata))
+    return CollectiveInput.from_payloads(path, (m.data for m in bag.messages([TOPIC])),
+                                         bag.custom_metadata)
 
 
 class _StagedOutput:
@@ -86,8 +98,8 @@ def import_to_bag(csv_path: str | os.PathLike, out_dir: str | os.PathLike,
     out = _StagedOutput(out_dir)
     with BagWriter(out.path, custom_metadata=src.metadata) as writer:
         writer.add_topic(TOPIC, MSG_TYPE, PIPELINE_QOS)
-        for stamp, data in src.messages:
-            writer.write(TOPIC, data, stamp, stamp)
+        for sample, data in src.messages:
+            writer.write(TOPIC, data, sample.stamp_ns, sample.stamp_ns)
     return out.commit(), len(src.messages)
 
 
@@ -114,9 +126,9 @@ class BatchPipeline:
         from arm_ik.errors import IKError
         from arm_ik.stage import TOPIC_DIAGNOSTICS
 
-        for stamp, data in src.messages:
+        for sample, data in src.messages:
+            stamp = sample.stamp_ns
             yield TOPIC, stamp, data
-            sample = deserialize_collective(data)
             try:
                 outputs = self.ik.process(stamp, sample.angle, sample.rate, sample.acceleration)
             except IKError as exc:

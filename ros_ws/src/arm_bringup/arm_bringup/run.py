@@ -141,7 +141,7 @@ def run(input_path: str | Path, output: str | Path | None = None, *, rate: float
     if output.exists():
         raise RunError(f"{output}: output already exists (choose another name or remove it)")
     output.parent.mkdir(parents=True, exist_ok=True)
-    span = (src.messages[-1][0] - src.messages[0][0]) * 1e-9 if n else 0.0
+    span = (src.messages[-1][0].stamp_ns - src.messages[0][0].stamp_ns) * 1e-9 if n else 0.0
     pipeline, player_graph = build_graphs(input_path, output, rate, preset, cockpit)
     problems: list[str] = []
     with DomainLease() as lease:
