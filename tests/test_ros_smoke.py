@@ -18,7 +18,7 @@ def _listen(env, count, timeout=30.0):
 def test_joint_state_crosses_processes():
     with DomainLease() as lease:
         env = ros_environment(lease.domain_id)
-        talker = subprocess.Popen([sys.executable, str(HELPERS / "joint_state_talker.py")],
+        talker = subprocess.Popen([sys.executable, str(HELPERS / "token_talker.py")],
                                   env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
         try:
             result = _listen(env, 20)
@@ -40,7 +40,7 @@ def test_domains_are_isolated():
     """A listener in another domain hears nothing from the talker."""
     with DomainLease() as talk_lease, DomainLease() as listen_lease:
         assert talk_lease.domain_id != listen_lease.domain_id
-        talker = subprocess.Popen([sys.executable, str(HELPERS / "joint_state_talker.py")],
+        talker = subprocess.Popen([sys.executable, str(HELPERS / "token_talker.py")],
                                   env=ros_environment(talk_lease.domain_id),
                                   stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
         try:
