@@ -80,8 +80,3 @@ def nearest_rotation(matrix: NDArray[np.float64]) -> NDArray[np.float64]:
     """The rotation matrix closest to ``matrix`` in the Frobenius norm (polar decomposition)."""
     u, _, vt = np.linalg.svd(np.asarray(matrix, dtype=float))
     return u @ np.diag([1.0, 1.0, np.linalg.det(u @ vt)]) @ vt
-
-
-def matrix_from_rpy(roll: float, pitch: float, yaw: float) -> NDArray[np.float64]:
-    """Inverse of :func:`rpy_from_matrix`."""
-    return rot_z(yaw) @ rot_y(pitch) @ rot_x(roll)
