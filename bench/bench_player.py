@@ -4,7 +4,7 @@ Jitter = actual publish call time - scheduled time (the log schedule), per messa
 loops run in this process, in the same run, publishing the same serialized
 ``/inceptor/collective`` messages through rclpy to a subscriber process (isolated domain):
 
-* ``player``: :class:`arm_bringup.player.TracePlayer` as ``arm play`` runs it (play thread,
+* ``player``: :class:`arm_rostools.player.TracePlayer` as ``arm play`` runs it (play thread,
   executor spinning in the main thread, sleep then a 300 us spin-wait: the default);
 * ``player-adaptive``: the same with the adaptive spin (``spin_threshold_us:=0``);
 * ``sleep-until`` (baseline): ``time.sleep(scheduled - now)`` then publish, no spin;
@@ -46,7 +46,7 @@ print(count[0], flush=True)
 
 def _messages(n: int, rate_hz: float):
     from arm_bringup import collective_msgs
-    from arm_bringup.player import PlayMessage
+    from arm_rostools.player import PlayMessage
     t0 = 1_700_000_000 * 1_000_000_000
     period = round(1e9 / rate_hz)
     return [PlayMessage(collective_msgs.TOPIC,
@@ -55,7 +55,7 @@ def _messages(n: int, rate_hz: float):
 
 
 def _stats(lateness_ns):
-    from arm_bringup.player import jitter_stats
+    from arm_rostools.player import jitter_stats
     return jitter_stats(lateness_ns)
 
 
@@ -65,8 +65,8 @@ def run_player(ctx, messages, spin_us: float):
     from rclpy.parameter import Parameter
 
     from arm_bringup import collective_msgs
-    from arm_bringup.bags import make_profile
-    from arm_bringup.player import PlaySource, TopicInfo, TracePlayer
+    from arm_rostools.bags import make_profile
+    from arm_rostools.player import PlaySource, TopicInfo, TracePlayer
     src = PlaySource("synthetic", [TopicInfo(collective_msgs.TOPIC, collective_msgs.MSG_TYPE,
                                              (make_profile(depth=1000),), len(messages))],
                      messages, messages[0].log_time_ns, [collective_msgs.TOPIC])
@@ -149,8 +149,8 @@ def main() -> None:
     import rclpy
     from rclpy.context import Context
 
-    from arm_bringup.player import DEFAULT_SPIN_US, SWITCH_INTERVAL_S
-    from arm_bringup.ros_env import DomainLease, ros_environment
+    from arm_rostools.player import DEFAULT_SPIN_US, SWITCH_INTERVAL_S
+    from arm_rostools.ros_env import DomainLease, ros_environment
 
     messages = _messages(int(args.seconds * args.rate_hz), args.rate_hz)
     sys.setswitchinterval(SWITCH_INTERVAL_S)  # as the player process does, for every loop

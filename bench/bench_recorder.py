@@ -9,7 +9,7 @@ its first to its last message:
              callback per message) that only records the receive time
   baseline B the same, taking the already-queued messages inside the callback (the
              recorder's receive path), without writing
-  recorder   ``python -m arm_bringup.recorder`` writing the bag (SIGINT at the end), checked:
+  recorder   ``python -m arm_rostools.recorder`` writing the bag (SIGINT at the end), checked:
              all N present, numbered 0..N-1, bag verifies
   writer     BagWriter.write alone, in this process (no ROS), for the storage cost
 
@@ -120,9 +120,9 @@ def bench_recorder(env, n: int, pub_rate: float, out_dir: Path) -> dict:
     from rclpy.serialization import deserialize_message
     from sensor_msgs.msg import JointState
 
-    from arm_bringup.bags import BagReader, verify
+    from arm_rostools.bags import BagReader, verify
 
-    proc = subprocess.Popen([sys.executable, "-m", "arm_bringup.recorder", "/bench/joint_states",
+    proc = subprocess.Popen([sys.executable, "-m", "arm_rostools.recorder", "/bench/joint_states",
                              "-o", str(out_dir)], env=env, stdout=subprocess.PIPE,
                             stderr=subprocess.DEVNULL, text=True)
     assert proc.stdout.readline().startswith("Recording to")
@@ -141,7 +141,7 @@ def bench_writer(n: int, out_dir: Path) -> float:
     from rclpy.serialization import serialize_message
     from sensor_msgs.msg import JointState
 
-    from arm_bringup.bags import BagWriter
+    from arm_rostools.bags import BagWriter
 
     msg = JointState(name=[f"joint_{k}" for k in range(7)], position=[0.5] * 7,
                      velocity=[0.0] * 7, effort=[0.0] * 7)
@@ -161,7 +161,7 @@ def main() -> int:
     parser.add_argument("--rate", type=float, default=0.0, help="publish rate, 0 = max")
     args = parser.parse_args()
 
-    from arm_bringup.ros_env import DomainLease, ros_environment
+    from arm_rostools.ros_env import DomainLease, ros_environment
 
     with DomainLease() as lease, tempfile.TemporaryDirectory() as tmp:
         env = ros_environment(lease.domain_id)

@@ -1,4 +1,4 @@
-"""Bags written by arm_bringup.bags read back identically with our reader, mcap + mcap_ros2 and
+"""Bags written by arm_rostools.bags read back identically with our reader, mcap + mcap_ros2 and
 rosbags, and follow rosbag2 Jazzy's layout (metadata.yaml v9, schemas, channel metadata)."""
 
 from __future__ import annotations
@@ -16,11 +16,11 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from arm_bringup import cli_bag
-from arm_bringup.bags import (BagCorruptError, BagError, BagExistsError, BagMissingError,
+from arm_rostools.cli import bag as cli_bag
+from arm_rostools.bags import (BagCorruptError, BagError, BagExistsError, BagMissingError,
                               BagReader, BagTruncatedError, BagWriter, UnknownTopicError,
                               make_profile, dump_profiles, reindex, verify)
-from arm_bringup.bags.mcap_io import MAGIC
+from arm_rostools.bags.mcap_io import MAGIC
 
 SHARE = Path(sys.prefix) / "share"
 T0 = 1_700_000_000_000_000_000

@@ -16,8 +16,8 @@ import yaml
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 
-from arm_bringup.bags import BagReader, reindex, verify
-from arm_bringup.ros_env import DomainLease, ros_environment
+from arm_rostools.bags import BagReader, reindex, verify
+from arm_rostools.ros_env import DomainLease, ros_environment
 
 # Publishes N numbered messages (header.stamp.sec = i for JointState, data[0] = i for arrays)
 # on each topic of a JSON spec, at RATE Hz (0: as fast as possible), once every topic has its
@@ -82,7 +82,7 @@ class Run:
         self.procs: list[subprocess.Popen] = []
 
     def recorder(self, *args: str) -> subprocess.Popen:
-        proc = subprocess.Popen([sys.executable, "-m", "arm_bringup.recorder", *args],
+        proc = subprocess.Popen([sys.executable, "-m", "arm_rostools.recorder", *args],
                                 env=self.env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                 text=True)
         self.procs.append(proc)
@@ -213,7 +213,7 @@ def test_bad_arguments_are_one_line_errors(run, tmp_path):
     for args in (["-o", str(tmp_path / "nothing")],
                  ["/x", "-o", str(tmp_path / "busy")],
                  ["--regex", "(", "-o", str(tmp_path / "re")]):
-        result = subprocess.run([sys.executable, "-m", "arm_bringup.recorder", *args],
+        result = subprocess.run([sys.executable, "-m", "arm_rostools.recorder", *args],
                                 env=run.env, capture_output=True, text=True, timeout=60)
         assert result.returncode == 2, result.stderr
         lines = result.stderr.strip().splitlines()

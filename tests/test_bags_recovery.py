@@ -14,13 +14,13 @@ import yaml
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 
-from arm_bringup.bags import BagReader, BagTruncatedError, reindex, verify
+from arm_rostools.bags import BagReader, BagTruncatedError, reindex, verify
 
 WRITER = textwrap.dedent("""
     import sys, time
     from rclpy.serialization import serialize_message
     from sensor_msgs.msg import JointState
-    from arm_bringup.bags import BagWriter
+    from arm_rostools.bags import BagWriter
     bag = BagWriter(sys.argv[1], chunk_size=8 * 1024, custom_metadata={"run": "killed"})
     bag.add_topic("/arm/joint_states", "sensor_msgs/msg/JointState", None, None)
     i = 0
@@ -108,7 +108,7 @@ def test_kill_9_writer_then_reindex(tmp_path):
 
 def test_cut_inside_a_chunk_salvages_complete_messages(tmp_path):
     """A file cut in the middle of an (uncompressed) chunk keeps that chunk's whole messages."""
-    from arm_bringup.bags import BagWriter
+    from arm_rostools.bags import BagWriter
     from rclpy.serialization import serialize_message
 
     src = tmp_path / "src"

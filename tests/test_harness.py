@@ -1,4 +1,4 @@
-"""Test harness (arm_bringup.testing): launch a live graph, wait, collect, always tear down.
+"""Test harness (arm_rostools.testing): launch a live graph, wait, collect, always tear down.
 
 The graph is two small ROS nodes from tests/ros_helpers: token_talker publishes JointState
 with a per-run token in header.frame_id, relay republishes it with doubled positions.
@@ -13,8 +13,8 @@ from pathlib import Path
 import pytest
 from sensor_msgs.msg import JointState
 
-from arm_bringup.launcher import Graph, NodeSpec
-from arm_bringup.testing import (GraphFailed, HarnessError, Topic, WaitTimeout, graph_fixture,
+from arm_rostools.launcher import Graph, NodeSpec
+from arm_rostools.testing import (GraphFailed, HarnessError, Topic, WaitTimeout, graph_fixture,
                                  launch_graph)
 
 HELPERS = Path(__file__).parent / "ros_helpers"
@@ -37,7 +37,7 @@ def gone(pid: int) -> bool:
 
 def eventually(get, expected, timeout=15.0):
     """Node names behind endpoints are discovered after the endpoints (sometimes ~3 s later,
-    see arm_bringup.inspect_tools.DEFAULT_SPIN_TIME): poll for them."""
+    see arm_rostools.inspect_tools.DEFAULT_SPIN_TIME): poll for them."""
     deadline = time.monotonic() + timeout
     while (value := get()) != expected and time.monotonic() < deadline:
         time.sleep(0.05)
@@ -215,8 +215,9 @@ COLLECTIVE = "/inceptor/collective"
 
 def _collective_bag(path: Path, run: int, n: int = 400, period_ms: float = 5.0) -> list[bytes]:
     """A bag of ``n`` collective samples whose stamps and angles are unique to ``run``."""
-    from arm_bringup import collective_msgs
-    from arm_bringup.bags import BagWriter, make_profile
+    from arm_pipeline.codecs import collective as collective_msgs
+    from arm_bringup import inputs
+    from arm_rostools.bags import BagWriter, make_profile
 
     t0 = (1_700_000_000 + 1000 * run) * 1_000_000_000
     payloads = []
@@ -224,8 +225,8 @@ def _collective_bag(path: Path, run: int, n: int = 400, period_ms: float = 5.0) 
         writer.add_topic(COLLECTIVE, collective_msgs.MSG_TYPE, [make_profile(depth=1000)])
         for k in range(n):
             stamp = t0 + int(k * period_ms * 1e6)
-            data = collective_msgs.serialize_collective(stamp, 0.25 + 0.01 * run + 1e-4 * k,
-                                                        0.01 * k, -0.1 * run)
+            data = collective_msgs.encode(collective_msgs.CollectiveSample(
+                stamp, 0.25 + 0.01 * run + 1e-4 * k, 0.01 * k, -0.1 * run))
             writer.write(COLLECTIVE, data, stamp)
             payloads.append(data)
     return payloads
@@ -238,11 +239,11 @@ def player_recorder_run(tmp: Path, run: int) -> dict:
     graph = Graph(name=f"replay-{run}", nodes=[
         # waits until the recorder and the collector are matched, plays at rate 1, exits 0:
         # the end of the graph
-        NodeSpec("player", module="arm_bringup.player", on_exit="shutdown",
+        NodeSpec("player", module="arm_rostools.player", on_exit="shutdown",
                  parameters={"bag": str(tmp / f"in_{run}"), "wait_for_subscribers": 2,
                              "wait_for_subscribers_timeout": 60.0}),
         # the recorder's command line takes no --ros-args: keep its own node name
-        NodeSpec("recorder", module="arm_bringup.recorder", rename=False,
+        NodeSpec("recorder", module="arm_rostools.recorder", rename=False,
                  args=[COLLECTIVE, "-o", str(tmp / f"out_{run}")]),
     ])
     with launch_graph(graph, [Topic(COLLECTIVE, JointTrajectory, raw=True)], timeout=60) as g:
@@ -256,7 +257,7 @@ def player_recorder_run(tmp: Path, run: int) -> dict:
 
 
 def test_player_and_recorder_twice_in_parallel(tmp_path):
-    from arm_bringup.bags import BagReader
+    from arm_rostools.bags import BagReader
 
     outs, errors = {}, []
 

@@ -11,10 +11,10 @@ import yaml
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
 
-from arm_bringup import inspect_tools as it
-from arm_bringup.errors import ArmBringupError, InspectError, TopicNotFoundError
-from arm_bringup.launcher import Graph, NodeSpec
-from arm_bringup.testing import Topic, graph_fixture
+from arm_rostools import inspect_tools as it
+from arm_rostools.errors import InspectError, RosToolsError, TopicNotFoundError
+from arm_rostools.launcher import Graph, NodeSpec
+from arm_rostools.testing import Topic, graph_fixture
 
 HELPERS = Path(__file__).parent / "ros_helpers"
 JS = "/test/joint_states"
@@ -229,7 +229,7 @@ def test_unknown_topic_is_a_one_line_error(graph):
     with pytest.raises(TopicNotFoundError) as info:
         it.topic_echo("/no/such/topic", domain_id=graph.domain_id, timeout=1.0,
                       out=io.StringIO())
-    assert isinstance(info.value, ArmBringupError)
+    assert isinstance(info.value, RosToolsError)
     message = str(info.value)
     assert "\n" not in message
     assert message.startswith("topic '/no/such/topic' not found: no publisher seen in ROS "
@@ -261,7 +261,7 @@ def test_cli_joins_the_domain_from_the_environment(graph):
 def test_register_adds_topic_and_node_commands():
     import argparse
 
-    from arm_bringup import cli_topic
+    from arm_rostools.cli import topic as cli_topic
 
     parser = argparse.ArgumentParser(prog="arm")
     cli_topic.register(parser.add_subparsers(dest="command"))

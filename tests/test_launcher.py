@@ -1,4 +1,4 @@
-"""Graph launcher (arm_bringup.launcher, `arm launch`): graph files, process handling, exits.
+"""Graph launcher (arm_rostools.launcher, `arm launch`): graph files, process handling, exits.
 
 Most process-handling tests use tests/ros_helpers/plain_proc.py (no rclpy, starts in ~50 ms);
 the crash test uses real ROS nodes.
@@ -16,10 +16,10 @@ from pathlib import Path
 import pytest
 import yaml
 
-from arm_bringup.errors import ArmBringupError, GraphError
-from arm_bringup.launcher import (EXIT_INTERRUPTED, EXIT_NODE_FAILED, Graph, NodeSpec,
+from arm_rostools.errors import GraphError, RosToolsError
+from arm_rostools.launcher import (EXIT_INTERRUPTED, EXIT_NODE_FAILED, Graph, NodeSpec,
                                   default_sink, launch)
-from arm_bringup.ros_env import DomainLease
+from arm_rostools.ros_env import DomainLease
 
 HELPERS = Path(__file__).parent / "ros_helpers"
 PLAIN = str(HELPERS / "plain_proc.py")
@@ -97,7 +97,7 @@ nodes:
     remappings: {/test/joint_states: /demo/js}
     env: {TOKEN: xyz}
   - name: relay
-    function: arm_bringup.launcher:_run_node
+    function: arm_rostools.launcher:_run_node
     parameters: [params.yaml, {k: 1}]
     remappings: ["/test/relayed:=/demo/out"]
     on_exit: shutdown
@@ -122,7 +122,7 @@ def test_yaml_graph_equals_python_graph_and_builds_commands(tmp_path):
                  parameters={"token": "abc", "rate_hz": 20, "names": ["a", "b"],
                              "gains": [1, 2.5], "nested": {"x": True}},
                  remappings={"/test/joint_states": "/demo/js"}, env={"TOKEN": "xyz"}),
-        NodeSpec("relay", function="arm_bringup.launcher:_run_node",
+        NodeSpec("relay", function="arm_rostools.launcher:_run_node",
                  parameters=["params.yaml", {"k": 1}], remappings=["/test/relayed:=/demo/out"],
                  on_exit="shutdown"),
     ])
@@ -137,7 +137,7 @@ def test_yaml_graph_equals_python_graph_and_builds_commands(tmp_path):
     params_dir = tmp_path / "p"
     params_dir.mkdir()
     cmd = from_file.command("talker", params_dir)
-    assert cmd[:6] == [sys.executable, "-m", "arm_bringup.launcher", "--run-node", "script",
+    assert cmd[:6] == [sys.executable, "-m", "arm_rostools.launcher", "--run-node", "script",
                        talker.script]
     ros = cmd.index("--ros-args")
     assert cmd[6:ros] == ["--flag", "3"]
@@ -149,7 +149,7 @@ def test_yaml_graph_equals_python_graph_and_builds_commands(tmp_path):
         "nested": {"x": True}}}}
 
     cmd = from_file.command("relay", params_dir)
-    assert cmd[4:6] == ["function", "arm_bringup.launcher:_run_node"]
+    assert cmd[4:6] == ["function", "arm_rostools.launcher:_run_node"]
     files = [cmd[i + 1] for i, a in enumerate(cmd) if a == "--params-file"]
     assert files[0] == str(tmp_path / "params.yaml")
     assert yaml.safe_load(Path(files[1]).read_text()) == {"/**": {"ros__parameters": {"k": 1}}}
@@ -201,7 +201,7 @@ def test_bad_graph_file_is_one_line_error_naming_file(tmp_path, text, problem):
     with pytest.raises(GraphError) as info:
         Graph.from_yaml(path)
     message = str(info.value)
-    assert isinstance(info.value, ArmBringupError)
+    assert isinstance(info.value, RosToolsError)
     assert "\n" not in message
     assert message.startswith(f"{path}: "), message
     assert problem in message
@@ -232,7 +232,7 @@ def test_cli_bad_graph_exits_2_with_one_line(tmp_path):
 def test_register_adds_launch_subcommand(tmp_path):
     import argparse
 
-    from arm_bringup import cli_launch
+    from arm_rostools.cli import launch as cli_launch
 
     parser = argparse.ArgumentParser(prog="arm")
     cli_launch.register(parser.add_subparsers(dest="command"))

@@ -11,7 +11,7 @@ import pytest
 from rclpy.serialization import deserialize_message
 from trajectory_msgs.msg import JointTrajectory
 
-from arm_bringup.bags import BagReader, verify
+from arm_rostools.bags import BagReader, verify
 from arm_bringup.process import process
 from arm_bringup.run import PER_SAMPLE, run
 

@@ -10,7 +10,7 @@ import pytest
 from scipy import signal
 
 from arm_bringup import logs
-from arm_bringup.cdr import CdrLayoutError, canonical
+from arm_rostools.cdr import CdrLayoutError, canonical
 from arm_bringup.errors import ArmBringupError, LogFormatError, ParameterError
 from arm_bringup.logs import (CausalCollectiveFilter, CausalLowPass, butterworth_gain,
                               butterworth_sos, import_log, preprocess, read_log,
@@ -440,20 +440,21 @@ def test_joint_trajectory_round_trip():
     from rclpy.serialization import deserialize_message, serialize_message
     from trajectory_msgs.msg import JointTrajectory
 
-    from arm_bringup import collective_msgs as cm
+    from arm_pipeline.codecs import collective as cm
+    from arm_bringup import inputs
 
     stamp = 12 * 10**9 + 345_678_901
-    msg = cm.to_joint_trajectory(stamp, 0.30543261909900765, -1.2345678901234567e-3, 9.87e-7)
+    msg = cm.to_message(cm.CollectiveSample(stamp, 0.30543261909900765, -1.2345678901234567e-3, 9.87e-7))
     assert msg.header.stamp.sec == 12 and msg.header.stamp.nanosec == 345_678_901
     assert list(msg.joint_names) == ["collective"] and len(msg.points) == 1
     p = msg.points[0]
     assert p.time_from_start.sec == 0 and p.time_from_start.nanosec == 0
     sample = cm.CollectiveSample(stamp, 0.30543261909900765, -1.2345678901234567e-3, 9.87e-7)
-    data = cm.serialize_collective(*vars(sample).values())
+    data = cm.encode(sample)
     back = deserialize_message(data, JointTrajectory)
     assert back == msg
     assert canonical(serialize_message(back), JointTrajectory) == data  # bytes -> msg -> bytes
-    assert cm.deserialize_collective(data) == sample              # exact floats and stamp
+    assert cm.decode(data) == sample              # exact floats and stamp
     # rclpy's own bytes differ from ours only in padding (which rclpy leaves uninitialised)
     # and in the tail after the last field, which we cut
     raw = serialize_message(msg)
@@ -468,7 +469,8 @@ def test_canonical_bytes_keep_any_joint_trajectory():
     from rclpy.serialization import deserialize_message, serialize_message
     from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-    from arm_bringup import collective_msgs as cm
+    from arm_pipeline.codecs import collective as cm
+    from arm_bringup import inputs
 
     msg = JointTrajectory(joint_names=["collective", "x2"])
     msg.header.frame_id = "ab"
@@ -484,16 +486,17 @@ def test_canonical_bytes_keep_any_joint_trajectory():
 
 
 def test_trace_messages_round_trip_exactly():
-    from arm_bringup import collective_msgs as cm
+    from arm_pipeline.codecs import collective as cm
+    from arm_bringup import inputs
 
     trace = import_log(SAMPLE, rate_hz=200.0)
-    msgs = list(cm.trace_messages(trace))
+    msgs = list(inputs.trace_messages(trace))
     assert len(msgs) == len(trace) == 12001
     stamps = np.array([s for s, _ in msgs])
     np.testing.assert_array_equal(stamps, np.arange(12001) * 5_000_000)
-    samples = [cm.deserialize_collective(b) for _, b in msgs]
+    samples = [cm.decode(b) for _, b in msgs]
     assert [s.stamp_ns for s in samples] == list(stamps)
-    back = cm.samples_to_trace(samples)
+    back = inputs.samples_to_trace(samples)
     np.testing.assert_array_equal(back.angle, trace.angle)
     np.testing.assert_array_equal(back.rate, trace.rate)
     np.testing.assert_array_equal(back.acceleration, trace.acceleration)
@@ -501,16 +504,17 @@ def test_trace_messages_round_trip_exactly():
 
 
 def test_wrong_message_shape_is_rejected():
-    from arm_bringup import collective_msgs as cm
-    from arm_bringup.errors import CollectiveMessageError
+    from arm_pipeline.codecs import collective as cm
+    from arm_bringup import inputs
+    from arm_pipeline.errors import MessageContractError as CollectiveMessageError
 
-    msg = cm.to_joint_trajectory(0, REF, 0.0, 0.0)
+    msg = cm.to_message(cm.CollectiveSample(0, REF, 0.0, 0.0))
     msg.joint_names = ["pedal"]
     with pytest.raises(CollectiveMessageError, match=r"joint_names \['pedal'\], expected "
                                                      r"\['collective'\]"):
-        cm.from_joint_trajectory(msg)
+        cm.from_message(msg)
     with pytest.raises(CollectiveMessageError, match="cannot deserialize"):
-        cm.deserialize_collective(b"\x00\x01")
+        cm.decode(b"\x00\x01")
 
 
 def test_import_bytes_are_reproducible_across_processes():
@@ -521,12 +525,12 @@ def test_import_bytes_are_reproducible_across_processes():
 
     code = ("import hashlib, sys\n"
             "from arm_bringup.logs import import_log\n"
-            "from arm_bringup.collective_msgs import trace_messages\n"
+            "from arm_bringup.inputs import trace_messages\n"
             "h = hashlib.sha256()\n"
             "for stamp, data in trace_messages(import_log(sys.argv[1], rate_hz=100.0)):\n"
             "    h.update(stamp.to_bytes(8, 'little') + data)\n"
             "print(h.hexdigest())\n")
-    from arm_bringup.collective_msgs import trace_messages
+    from arm_bringup.inputs import trace_messages
 
     h = hashlib.sha256()
     for stamp, data in trace_messages(import_log(SAMPLE, rate_hz=100.0)):

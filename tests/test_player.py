@@ -14,11 +14,11 @@ from pathlib import Path
 
 import pytest
 
-from arm_bringup import player as pl
-from arm_bringup.bags import errors as bag_errors
-from arm_bringup.player import (PlaybackClock, Playback, PlayMessage, PlayOptions, SpinTimer,
+from arm_rostools import player as pl
+from arm_rostools.bags import errors as bag_errors
+from arm_rostools.player import (PlaybackClock, Playback, PlayMessage, PlayOptions, SpinTimer,
                                 adapt_qos, jitter_stats, load_source)
-from arm_bringup.ros_env import DomainLease, ros_environment
+from arm_rostools.ros_env import DomainLease, ros_environment
 
 MS = 1_000_000
 T0 = 5_000 * MS          # fake steady clock at construction
@@ -281,7 +281,7 @@ def test_jitter_stats_percentiles():
 # --------------------------------------------------------------------------- QoS
 
 def _profile(**kw):
-    from arm_bringup.bags.qos import make_profile
+    from arm_rostools.bags.qos import make_profile
     return make_profile(**kw)
 
 
@@ -323,8 +323,9 @@ def _write_csv(path: Path, seconds: float = 1.0, hz: float = 100.0) -> Path:
 
 def _write_bag(path: Path, topic="/inceptor/collective", n=50, period_ms=10.0, extra=None):
     """A bag of ``n`` collective messages (and optional extra topics); returns the payloads."""
-    from arm_bringup import collective_msgs
-    from arm_bringup.bags import BagWriter, make_profile
+    from arm_pipeline.codecs import collective as collective_msgs
+    from arm_bringup import inputs
+    from arm_rostools.bags import BagWriter, make_profile
     payloads = []
     with BagWriter(path) as writer:
         writer.add_topic(topic, collective_msgs.MSG_TYPE, [make_profile(depth=1000)])
@@ -332,7 +333,7 @@ def _write_bag(path: Path, topic="/inceptor/collective", n=50, period_ms=10.0, e
             writer.add_topic(name, collective_msgs.MSG_TYPE, [make_profile(depth=1000)])
         for k in range(n):
             stamp = BAG0 + int(k * period_ms * MS)
-            data = collective_msgs.serialize_collective(stamp, 0.3 + 1e-3 * k, 0.01 * k, -0.1)
+            data = collective_msgs.encode(collective_msgs.CollectiveSample(stamp, 0.3 + 1e-3 * k, 0.01 * k, -0.1))
             writer.write(topic, data, stamp)
             payloads.append(data)
     return payloads
@@ -364,7 +365,7 @@ def test_unknown_topic_is_a_one_line_error_naming_it(tmp_path):
 
 
 def test_load_bag_filters_topics_and_keeps_the_bag_start(tmp_path):
-    from arm_bringup.bags import BagWriter, make_profile
+    from arm_rostools.bags import BagWriter, make_profile
     with BagWriter(tmp_path / "bag") as w:
         w.add_topic("/a", "std_msgs/msg/String", [make_profile(depth=7)])
         w.add_topic("/b", "std_msgs/msg/String", [make_profile()])
@@ -377,17 +378,18 @@ def test_load_bag_filters_topics_and_keeps_the_bag_start(tmp_path):
 
 
 def test_csv_is_imported_on_the_fly(tmp_path):
-    from arm_bringup import collective_msgs, logs
+    from arm_pipeline.codecs import collective as collective_msgs
+    from arm_bringup import inputs, logs
     csv = _write_csv(tmp_path / "log.csv", seconds=0.5)
     src = load_source(csv, import_rate_hz=1000.0)
-    expected = list(collective_msgs.trace_messages(logs.import_log(csv, rate_hz=1000.0)))
+    expected = list(inputs.trace_messages(logs.import_log(csv, rate_hz=1000.0)))
     assert [(m.log_time_ns, m.data) for m in src.messages] == expected
     assert [t.name for t in src.topics] == [collective_msgs.TOPIC]
 
 
 # --------------------------------------------------------------------------- live (processes)
 
-PLAYER = [sys.executable, "-m", "arm_bringup.player"]
+PLAYER = [sys.executable, "-m", "arm_rostools.player"]
 
 
 def _player_cmd(bag, **params):
@@ -466,9 +468,10 @@ def _finish(proc, timeout=30.0):
 def test_live_csv_every_message_byte_identical_in_order_with_clock(tmp_path, monkeypatch):
     from rosgraph_msgs.msg import Clock
 
-    from arm_bringup import collective_msgs, logs
+    from arm_pipeline.codecs import collective as collective_msgs
+    from arm_bringup import inputs, logs
     csv = _write_csv(tmp_path / "log.csv", seconds=1.0)
-    expected = list(collective_msgs.trace_messages(logs.import_log(csv, rate_hz=1000.0)))
+    expected = list(inputs.trace_messages(logs.import_log(csv, rate_hz=1000.0)))
     with DomainLease() as lease, _ros(lease.domain_id, monkeypatch) as (node, ex):
         got, clocks = [], []
         node.create_subscription(Clock, "/clock", lambda m: clocks.append(
@@ -654,7 +657,7 @@ def test_cli_play_bag_end_to_end(tmp_path, monkeypatch):
 
 # --------------------------------------------------------------------------- round trip
 
-#: The fastest lossless rate, measured (see the module docstring of arm_bringup.player): rate
+#: The fastest lossless rate, measured (see the module docstring of arm_rostools.player): rate
 #: 1000 on 1 kHz data is unthrottled (every message already due: the player publishes as fast
 #: as it can, 30-50k msg/s to the recorder here), and it is lossless when the offered history
 #: holds the burst: `arm import-log` records keep-last 100000 (the pipeline QoS), or, for a bag
@@ -674,8 +677,9 @@ def test_round_trip_csv_import_bag_play_record_bag(tmp_path, rate, seconds, reco
     byte-identical payloads on /inceptor/collective at 1 kHz."""
     import signal
 
-    from arm_bringup import collective_msgs
-    from arm_bringup.bags import BagReader, BagWriter, make_profile
+    from arm_pipeline.codecs import collective as collective_msgs
+    from arm_bringup import inputs
+    from arm_rostools.bags import BagReader, BagWriter, make_profile
     from arm_bringup.process import import_to_bag
     csv = _write_csv(tmp_path / "log.csv", seconds=seconds)
     bag, count = import_to_bag(csv, tmp_path / "imported", rate_hz=1000.0)  # `arm import-log`
@@ -690,7 +694,7 @@ def test_round_trip_csv_import_bag_play_record_bag(tmp_path, rate, seconds, reco
                 writer.write(collective_msgs.TOPIC, data, stamp)
     with DomainLease() as lease:
         env = ros_environment(lease.domain_id)
-        recorder = subprocess.Popen([sys.executable, "-m", "arm_bringup.recorder",
+        recorder = subprocess.Popen([sys.executable, "-m", "arm_rostools.recorder",
                                      collective_msgs.TOPIC, "-o", str(tmp_path / "recorded")],
                                     env=env, text=True, stdout=subprocess.PIPE,
                                     stderr=subprocess.PIPE)
@@ -740,10 +744,10 @@ def test_player_under_the_launcher_and_harness(tmp_path):
     graph, nothing is left behind."""
     from std_srvs.srv import Trigger
 
-    from arm_bringup.launcher import Graph, NodeSpec
-    from arm_bringup.testing import Topic, launch_graph
+    from arm_rostools.launcher import Graph, NodeSpec
+    from arm_rostools.testing import Topic, launch_graph
     payloads = _write_bag(tmp_path / "bag", n=30, period_ms=5.0)
-    graph = Graph([NodeSpec("replay", module="arm_bringup.player", on_exit="shutdown",
+    graph = Graph([NodeSpec("replay", module="arm_rostools.player", on_exit="shutdown",
                             parameters={"bag": str(tmp_path / "bag"), "rate": 2,
                                         "topics": ["/inceptor/collective"],
                                         "start_paused": True, "wait_for_subscribers": 1})])

@@ -11,8 +11,8 @@ import pytest
 from rclpy.serialization import deserialize_message
 from trajectory_msgs.msg import JointTrajectory
 
-from arm_bringup.bags import BagReader, verify
-from arm_bringup.collective_msgs import deserialize_collective
+from arm_rostools.bags import BagReader, verify
+from arm_pipeline.codecs.collective import decode as deserialize_collective
 from arm_bringup.logs import import_log
 from arm_bringup.process import BatchPipeline, CollectiveInput, ProcessingError, import_to_bag, process
 from arm_ik.cockpit import load_cockpit
@@ -118,7 +118,7 @@ def test_shipped_sample_residuals_and_rates():
     at all three levels for every sample, and the rates consistent with the positions (the
     tolerance argument is in tests/test_ik.py::test_rates_agree_with_numerical_derivatives)."""
     trace = import_log(SAMPLE)
-    from arm_bringup.collective_msgs import trace_messages
+    from arm_bringup.inputs import trace_messages
 
     pipeline = BatchPipeline()
     stage = pipeline.ik

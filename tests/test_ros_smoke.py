@@ -5,7 +5,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from arm_bringup.ros_env import DomainLease, ros_environment
+from arm_rostools.ros_env import DomainLease, ros_environment
 
 HELPERS = Path(__file__).parent / "ros_helpers"
 

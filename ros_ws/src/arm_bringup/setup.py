@@ -14,13 +14,13 @@ setup(
     zip_safe=False,
     maintainer="Pilot arm impedance maintainers",
     maintainer_email="maintainers@pilot-arm-impedance.invalid",
-    description="Bringup, CLI, bags and test harness of the pilot-arm impedance pipeline.",
+    description="Assembly of the pilot-arm pipeline: the stage description, batch and live runs, log import, studies, reports and the `arm` CLI.",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
             "arm = arm_bringup.cli:main",
-            "arm_recorder = arm_bringup.recorder:main",
-            "arm_player = arm_bringup.player:main",
         ],
+        # the player plays collective-lever CSV logs directly (arm_rostools.player.load_source)
+        "arm_rostools.play_sources": ["csv = arm_bringup.inputs:load_csv_play_source"],
     },
 )

@@ -12,8 +12,12 @@ import sys
 
 from arm_model.errors import ArmModelError
 
-from . import (cli_bag, cli_launch, cli_model, cli_play, cli_process, cli_run, cli_study,
-               cli_topic)
+from arm_rostools.cli import bag as cli_bag
+from arm_rostools.cli import launch as cli_launch
+from arm_rostools.cli import play as cli_play
+from arm_rostools.cli import topic as cli_topic
+
+from . import cli_model, cli_process, cli_run, cli_study
 
 #: Exit code for bad input (as argparse uses for bad arguments).
 EXIT_BAD_INPUT = 2
@@ -29,10 +33,11 @@ class _Parser(argparse.ArgumentParser):
 def _input_errors() -> tuple[type[BaseException], ...]:
     from arm_ik.errors import IKError
 
-    from .bags.errors import BagError
+    from arm_rostools.errors import RosToolsError
+
     from .errors import ArmBringupError
 
-    return (ArmModelError, ArmBringupError, BagError, IKError)
+    return (ArmModelError, ArmBringupError, RosToolsError, IKError)
 
 
 def build_parser() -> argparse.ArgumentParser:

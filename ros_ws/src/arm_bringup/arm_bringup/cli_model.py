@@ -137,7 +137,7 @@ def cmd_urdf(args: argparse.Namespace) -> int:
     if args.output is None:
         sys.stdout.write(text)
         return 0
-    from .atomic import write_text_atomic
+    from arm_rostools.atomic import write_text_atomic
 
     write_text_atomic(args.output, text)
     print(f"wrote {args.output}", file=sys.stderr)

@@ -1,22 +1,23 @@
-"""Exception types of arm_bringup.
+"""Exception types of arm_bringup (log import, batch and live assembly, the CLI).
 
-Every error raised for bad user input (a malformed log, a bad parameter, a message that is not
-what a topic promises) is an :class:`ArmBringupError`, so that the ``arm`` CLI can turn it into a
+Every error raised for bad user input (a malformed log, a bad parameter) is an :class:`ArmBringupError`, so that the ``arm`` CLI can turn it into a
 one-line message and exit code 2 without catching unrelated bugs. ``str(error)`` is that line.
 """
 
 from __future__ import annotations
+
+from arm_rostools import errors as rostools_errors
 
 
 class ArmBringupError(Exception):
     """Base class of every error raised by arm_bringup for bad input."""
 
 
-class ParameterError(ArmBringupError, ValueError):
+class ParameterError(ArmBringupError, rostools_errors.ParameterError):
     """A parameter value is out of its documented range (e.g. a resampling rate below Nyquist)."""
 
 
-class LogFormatError(ArmBringupError, ValueError):
+class LogFormatError(ArmBringupError, rostools_errors.InputFormatError):
     """A collective-lever log (CSV) is malformed or physically implausible.
 
     ``str()`` is one line naming the file, the physical line (1-based, comment lines counted),
@@ -50,24 +51,3 @@ class LogFormatError(ArmBringupError, ValueError):
                 if self.column_name is not None:
                     where += f" ({self.column_name})"
         return f"{where}: {self.problem}"
-
-
-class CollectiveMessageError(ArmBringupError, ValueError):
-    """A message on ``/inceptor/collective`` is not the documented one-point JointTrajectory."""
-
-
-class GraphError(ArmBringupError, ValueError):
-    """A graph description (``arm launch GRAPH.yaml`` or :class:`arm_bringup.launcher.Graph`)
-    is malformed. ``str()`` is one line ``FILE: [node 'NAME': ]PROBLEM``."""
-
-
-class LaunchError(ArmBringupError):
-    """A node of a graph could not be started (e.g. its executable cannot be run)."""
-
-
-class InspectError(ArmBringupError, ValueError):
-    """`arm topic ...`/`arm node ...` got a bad argument (invalid topic name, unknown field)."""
-
-
-class TopicNotFoundError(InspectError, LookupError):
-    """`arm topic echo/hz`: the topic was not seen in the domain within the timeout."""

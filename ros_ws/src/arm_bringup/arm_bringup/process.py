@@ -19,12 +19,12 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .cdr import serialize
-from .bags import BagReader, BagWriter, dump_profiles, make_profile
-from .collective_msgs import (MSG_TYPE, TOPIC, CollectiveSample, deserialize_collective,
-                              trace_messages)
+from arm_rostools.cdr import serialize
+from arm_rostools.bags import BagReader, BagWriter, dump_profiles, make_profile
+from arm_pipeline.codecs.collective import MSG_TYPE, TOPIC
+
 from .errors import ArmBringupError
-from .logs import import_log
+from .inputs import CollectiveInput, read_collective, trace_messages
 
 #: Queue depth of every pipeline topic (reliable, KEEP_LAST), also recorded as offered QoS.
 PIPELINE_DEPTH = 100000
@@ -39,37 +39,6 @@ OUTPUT_TYPES = {
 
 class ProcessingError(ArmBringupError):
     """A pipeline stage could not process a sample; the partial output is kept aside."""
-
-
-@dataclass
-class CollectiveInput:
-    """The samples of ``/inceptor/collective`` and where they came from.
-
-    ``messages`` pairs each decoded sample with its serialized JointTrajectory, so the stages
-    read the numbers once and the bag gets the exact bytes."""
-
-    path: Path
-    messages: list[tuple[CollectiveSample, bytes]]
-    metadata: dict[str, str] = field(default_factory=dict)
-
-    @classmethod
-    def from_payloads(cls, path: Path, payloads, metadata: dict[str, str] | None = None
-                      ) -> "CollectiveInput":
-        """From serialized messages (an iterable of bytes), decoding each once."""
-        return cls(path, [(deserialize_collective(data), data) for data in payloads],
-                   dict(metadata or {}))
-
-
-def read_collective(path: str | os.PathLike, rate_hz: float = 1000.0) -> CollectiveInput:
-    """Samples from a CSV log (imported on the fly, zero-phase) or from a bag."""
-    path = Path(path)
-    if path.suffix.lower() == ".csv":
-        trace = import_log(path, rate_hz=rate_hz)
-        return CollectiveInput.from_payloads(path, (data for _, data in trace_messages(trace)),
-                                             trace.source)
-    bag = BagReader(path)
-    return CollectiveInput.from_payloads(path, (m.data for m in bag.messages([TOPIC])),
-                                         bag.custom_metadata)
 
 
 class _StagedOutput:

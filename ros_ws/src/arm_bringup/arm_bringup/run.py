@@ -23,12 +23,12 @@ from dataclasses import dataclass, field
 from datetime import datetime
 from pathlib import Path
 
-from .bags import BagReader
-from .collective_msgs import TOPIC as INPUT_TOPIC
+from arm_rostools.bags import BagReader
+from arm_pipeline.topics import COLLECTIVE as INPUT_TOPIC
 from .errors import ArmBringupError
-from .launcher import Graph, NodeSpec
-from .process import read_collective
-from .ros_env import DomainLease
+from arm_rostools.launcher import Graph, NodeSpec
+from .inputs import read_collective
+from arm_rostools.ros_env import DomainLease
 
 #: Topics of the live pipeline that the run records (all of them).
 RECORDED = ("/inceptor/collective", "/arm/joint_states", "/arm/joint_kinematics",
@@ -79,11 +79,11 @@ class RunSummary:
 def build_graphs(input_path: Path, output: Path, rate: float, preset: str, cockpit: str
                  ) -> tuple[Graph, Graph]:
     """(pipeline graph: recorder and stages, player graph), started in that order."""
-    recorder = NodeSpec("recorder", module="arm_bringup.recorder",
+    recorder = NodeSpec("recorder", module="arm_rostools.recorder",
                         args=[*RECORDED, "-o", str(output)], rename=False)
     ik = NodeSpec("arm_ik", module="arm_ik.node",
                   parameters={"preset": preset, "cockpit": cockpit})
-    player = NodeSpec("player", module="arm_bringup.player", on_exit="ignore",
+    player = NodeSpec("player", module="arm_rostools.player", on_exit="ignore",
                       parameters={"bag": str(input_path), "rate": float(rate),
                                   "wait_for_subscribers": 2,
                                   "wait_for_subscribers_timeout": 60.0,
@@ -130,7 +130,7 @@ def run(input_path: str | Path, output: str | Path | None = None, *, rate: float
         preset: str = "collective_pilot", cockpit: str = "collective",
         stall_timeout: float = 30.0, out=sys.stdout) -> RunSummary:
     """Run the live graph; returns the summary (``problems`` empty when nothing was lost)."""
-    from .testing import Collector, collector_qos
+    from arm_rostools.testing import Collector, collector_qos
 
     input_path = Path(input_path)
     src = read_collective(input_path)  # validates the input before any process starts

@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .atomic import write_text_atomic
+from arm_rostools.atomic import write_text_atomic
 
 #: Seed of the shipped sample (Fig. 38).
 SAMPLE_SEED = 38

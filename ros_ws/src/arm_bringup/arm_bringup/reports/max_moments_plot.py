@@ -17,7 +17,7 @@ from matplotlib.figure import Figure
 from arm_dynamics import max_moments as mm
 from arm_dynamics.max_moments import MotionResult, StudyResult
 
-from ..atomic import write_bytes_atomic, write_text_atomic
+from arm_rostools.atomic import write_bytes_atomic, write_text_atomic
 
 _COLOURS = ("tab:red", "tab:blue")
 

@@ -2,7 +2,7 @@
 
 A small, tested stand-in for ``launch``/``launch_ros`` (not available as wheels). A *graph* is a
 list of nodes, each run as its own process, in its own process group, with the isolated ROS
-environment of :func:`arm_bringup.ros_env.ros_environment` (one exclusive ``ROS_DOMAIN_ID``,
+environment of :func:`arm_rostools.ros_env.ros_environment` (one exclusive ``ROS_DOMAIN_ID``,
 localhost-only discovery, the venv as ament prefix).
 
 Graph file (YAML)
@@ -280,7 +280,7 @@ class Graph:
 
         ``env`` is the base environment (default: ours); ``sink`` receives every output line
         (default :func:`default_sink`). The caller owns the domain (see
-        :class:`arm_bringup.ros_env.DomainLease`) and must call :meth:`GraphRun.stop`.
+        :class:`arm_rostools.ros_env.DomainLease`) and must call :meth:`GraphRun.stop`.
         """
         self.validate()
         run = GraphRun(self, domain_id, base_env=env, sink=sink or default_sink,
@@ -540,7 +540,7 @@ def _command(node: NodeSpec, params_dir: Path) -> list[str]:
 
 
 def _wrapper(kind: str, target: str, display: str | None = None) -> list[str]:
-    cmd = [sys.executable, "-m", "arm_bringup.launcher", "--run-node", kind, target]
+    cmd = [sys.executable, "-m", "arm_rostools.launcher", "--run-node", kind, target]
     if display:
         cmd += ["--argv0", display]
     return cmd
@@ -1007,7 +1007,7 @@ def launch(graph: "Graph | str | os.PathLike", *, domain_id: int | None = None,
 
 
 # --------------------------------------------------------------------------------------------
-# Node process entry (``python -m arm_bringup.launcher --run-node KIND TARGET [ARGS]``)
+# Node process entry (``python -m arm_rostools.launcher --run-node KIND TARGET [ARGS]``)
 
 
 def _watch_parent(fd: int) -> None:
@@ -1029,7 +1029,7 @@ def _watch_parent(fd: int) -> None:
 
 def _run_node(argv: list[str]) -> int:
     if len(argv) < 2:
-        print("usage: python -m arm_bringup.launcher --run-node KIND TARGET [ARGS...]",
+        print("usage: python -m arm_rostools.launcher --run-node KIND TARGET [ARGS...]",
               file=sys.stderr)
         return 2
     kind, target, *args = argv
@@ -1063,13 +1063,13 @@ def _run_node(argv: list[str]) -> int:
             return int(rv or 0)
         print(rv, file=sys.stderr)
         return 1
-    print(f"arm_bringup.launcher: unknown node kind '{kind}'", file=sys.stderr)
+    print(f"arm_rostools.launcher: unknown node kind '{kind}'", file=sys.stderr)
     return 2
 
 
 if __name__ == "__main__":
     if sys.argv[1:2] == ["--run-node"]:
         sys.exit(_run_node(sys.argv[2:]))
-    from .cli_launch import main as _cli_main
+    from .cli.launch import main as _cli_main
 
     sys.exit(_cli_main(sys.argv[1:]))

@@ -11,7 +11,7 @@ if all do — rosbag2's ``adapt_request_to_offers``). The publishers' offered pr
 per channel. SIGINT/SIGTERM stop it cleanly: pending messages are drained, the bag is finished
 (summary, metadata.yaml), a per-topic summary is printed.
 
-The bag format itself lives in :mod:`arm_bringup.bags` (ROS-free).
+The bag format itself lives in :mod:`arm_rostools.bags` (ROS-free).
 """
 
 from __future__ import annotations
@@ -305,7 +305,7 @@ def record(output_dir: str, *, topics: Sequence[str] = (), regex: str | None = N
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Console entry point: ``arm_recorder [TOPICS...] [--all] [--regex R] -o DIR ...``."""
-    from .cli_bag import add_record_arguments, run_record_args
+    from .cli.bag import add_record_arguments, run_record_args
 
     parser = argparse.ArgumentParser(prog="arm_recorder", description=__doc__.splitlines()[0])
     add_record_arguments(parser)

@@ -16,7 +16,7 @@ from .mcap_io import DEFAULT_CHUNK_SIZE, McapFileWriter
 __version__ = "0.1.0"
 #: MCAP header ``library``. rosbag2 writes libmcap's own string ("libmcap <version>"); we name
 #: ourselves instead of impersonating libmcap (no reader interprets this field).
-LIBRARY = f"arm_bringup.bags {__version__} (rosbag2_storage_mcap layout, jazzy)"
+LIBRARY = f"arm_rostools.bags {__version__} (rosbag2_storage_mcap layout, jazzy)"
 #: rosbag2_storage_mcap's minimum split size (MCAPStorage::get_minimum_split_file_size)
 MIN_SPLIT_SIZE = 1024
 

@@ -8,8 +8,10 @@ from __future__ import annotations
 
 import os
 
+from ..errors import RosToolsError
 
-class BagError(Exception):
+
+class BagError(RosToolsError):
     """Base class: a bag cannot be written, read, verified or recovered."""
 
     def __init__(self, path: str | os.PathLike, problem: str) -> None:

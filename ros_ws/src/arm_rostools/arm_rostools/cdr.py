@@ -22,7 +22,7 @@ from functools import lru_cache
 from rosidl_parser import definition as d
 from rclpy.serialization import serialize_message
 
-from .errors import ArmBringupError
+from .errors import RosToolsError
 
 _SIZES = {
     "boolean": 1, "octet": 1, "char": 1, "uint8": 1, "int8": 1, "int16": 2, "uint16": 2,
@@ -31,7 +31,7 @@ _SIZES = {
 }
 
 
-class CdrLayoutError(ArmBringupError, ValueError):
+class CdrLayoutError(RosToolsError, ValueError):
     """Serialized bytes do not fit the layout of the message type."""
 
 

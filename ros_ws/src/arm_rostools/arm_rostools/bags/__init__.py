@@ -3,7 +3,7 @@
 ROS-free: writing, reading, reindexing/recovery and verification need only ``mcap``,
 ``mcap_ros2`` (verify), PyYAML and the interface files under ``<prefix>/share``.
 
-    from arm_bringup.bags import BagWriter, BagReader, reindex, verify
+    from arm_rostools.bags import BagWriter, BagReader, reindex, verify
 """
 
 from .errors import (BagCorruptError, BagError, BagExistsError, BagMissingError,

@@ -1,5 +1,5 @@
 """`arm play BAG_OR_CSV`: play a bag (directory or bare .mcap) or a collective log like
-``ros2 bag play`` (Jazzy). The node and every option are described in :mod:`arm_bringup.player`.
+``ros2 bag play`` (Jazzy). The node and every option are described in :mod:`arm_rostools.player`.
 
 The input is read and checked before ROS starts: a missing or corrupt bag, a bad CSV or an
 unknown ``--topics`` name raises the bag library's ``BagError`` or an ``ArmBringupError`` (one
@@ -47,7 +47,7 @@ def _non_negative_int(text: str) -> int:
 
 
 def register(subparsers) -> None:
-    from .player import DEFAULT_CLOCK_HZ, DEFAULT_NODE_NAME
+    from ..player import DEFAULT_CLOCK_HZ, DEFAULT_NODE_NAME
 
     p = subparsers.add_parser(
         "play", help="play a bag or a collective log (like `ros2 bag play`)",
@@ -92,7 +92,7 @@ def register(subparsers) -> None:
 
 
 def parameters_from_args(args: argparse.Namespace) -> dict:
-    """The :class:`~arm_bringup.player.TracePlayer` parameters for parsed ``arm play`` args."""
+    """The :class:`~arm_rostools.player.TracePlayer` parameters for parsed ``arm play`` args."""
     return {
         "bag": str(args.input), "rate": float(args.rate), "loop": bool(args.loop),
         "clock_publish_frequency": float(args.clock),
@@ -109,7 +109,7 @@ def parameters_from_args(args: argparse.Namespace) -> dict:
 def cmd_play(args: argparse.Namespace) -> int:
     from rclpy.parameter import Parameter
 
-    from .player import load_source, run_player
+    from ..player import load_source, run_player
 
     source = load_source(args.input, args.topics, args.import_rate)  # errors: one line, exit 2
     overrides = [Parameter(name, value=value)

@@ -1,4 +1,4 @@
-"""`arm launch GRAPH.yaml`: start a graph of nodes (see :mod:`arm_bringup.launcher`).
+"""`arm launch GRAPH.yaml`: start a graph of nodes (see :mod:`arm_rostools.launcher`).
 
 Each node runs as its own process with localhost discovery and one ROS_DOMAIN_ID (a free one is
 leased and printed unless ``--domain-id`` is given); output lines are prefixed ``[node]``.
@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import argparse
 
-from .launcher import Graph, launch
+from ..launcher import Graph, launch
 
 
 def _domain_id(text: str) -> int:
@@ -38,7 +38,7 @@ def register(subparsers) -> None:
     """Add the `launch` subcommand to ``subparsers`` (an argparse subparsers action)."""
     p = subparsers.add_parser(
         "launch", help="start a graph of nodes from a YAML graph file",
-        description="Start every node of GRAPH (YAML, see arm_bringup.launcher) as a separate "
+        description="Start every node of GRAPH (YAML, see arm_rostools.launcher) as a separate "
                     "process with localhost discovery and one ROS_DOMAIN_ID; forward their "
                     "output prefixed with [node]; when a node dies, stop the others and exit 1 "
                     "naming it. Ctrl-C stops all nodes (exit 130).")

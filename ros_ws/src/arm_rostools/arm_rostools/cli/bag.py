@@ -1,7 +1,7 @@
 """``arm record`` and ``arm bag info|verify|reindex``: sub-commands for the ``arm`` CLI.
 
 ``cli.py`` calls :func:`register` with its sub-parsers; each sub-command stores its handler as
-``func`` (``args.func(args) -> int``). Bad input raises :class:`~arm_bringup.bags.BagError`
+``func`` (``args.func(args) -> int``). Bad input raises :class:`~arm_rostools.bags.BagError`
 (one-line message naming the file and the problem): ``cli.py`` prints
 ``arm: error: <message>`` and exits 2. This module does not import rclpy unless ``record``
 runs, so ``arm bag ...`` works (and starts fast) without a ROS graph.
@@ -12,8 +12,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .bags import BagCorruptError, BagError, BagReader, format_info, reindex, verify
-from .bags.mcap_io import DEFAULT_CHUNK_SIZE
+from ..bags import BagCorruptError, BagError, BagReader, format_info, reindex, verify
+from ..bags.mcap_io import DEFAULT_CHUNK_SIZE
 
 
 def add_record_arguments(parser: argparse.ArgumentParser) -> None:
@@ -48,7 +48,7 @@ def run_record_args(args: argparse.Namespace) -> int:
         if not sep or not key:
             raise BagError(args.output, f"--custom-data '{item}' is not KEY=VALUE")
         custom[key] = value
-    from .recorder import record  # imports rclpy
+    from ..recorder import record  # imports rclpy
 
     record(args.output, topics=args.topics, regex=args.regex, all_topics=args.all_topics,
            use_sim_time=args.use_sim_time, max_bag_duration_s=args.max_bag_duration,

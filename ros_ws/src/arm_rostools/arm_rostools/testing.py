@@ -1,11 +1,11 @@
 """Test harness: launch a graph, wait for its topics, collect messages, always tear down.
 
 The ergonomics of ``launch_pytest`` / ``launch_testing_ros.WaitForTopics``, on top of
-:mod:`arm_bringup.launcher`::
+:mod:`arm_rostools.launcher`::
 
     from sensor_msgs.msg import JointState
-    from arm_bringup.launcher import Graph, NodeSpec
-    from arm_bringup.testing import Topic, launch_graph
+    from arm_rostools.launcher import Graph, NodeSpec
+    from arm_rostools.testing import Topic, launch_graph
 
     graph = Graph([NodeSpec("talker", module="my_pkg.talker", parameters={"rate_hz": 100.0}),
                    NodeSpec("relay", module="my_pkg.relay")])
@@ -22,7 +22,7 @@ domain, spun in a background thread), and waits until every topic of ``wait_for_
 publisher, a subscriber other than the collector (unless ``subscribers=False``), and, for the
 collected topics, until the collector's subscription is matched to every publisher. (Node
 *names* behind the endpoints can be discovered up to ~3 s later than the endpoints themselves,
-see :data:`arm_bringup.inspect_tools.DEFAULT_SPIN_TIME`; the wait does not depend on them.) Topics given
+see :data:`arm_rostools.inspect_tools.DEFAULT_SPIN_TIME`; the wait does not depend on them.) Topics given
 with a message type are subscribed before the graph starts; topics without a type are subscribed
 as soon as the type is discovered. Either way, with the usual volatile durability, messages a
 node publishes before discovery has matched it with the collector are not delivered (DDS

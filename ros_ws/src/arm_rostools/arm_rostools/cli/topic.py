@@ -10,14 +10,14 @@ They join the ROS domain of ``ROS_DOMAIN_ID`` in the environment (the id `arm ru
 
 A topic not seen within ``--timeout`` seconds raises
 :class:`arm_bringup.errors.TopicNotFoundError` (one line, exit status 2 from `arm`).
-See :mod:`arm_bringup.inspect_tools` for the output formats.
+See :mod:`arm_rostools.inspect_tools` for the output formats.
 """
 
 from __future__ import annotations
 
 import argparse
 
-from . import inspect_tools as it
+from .. import inspect_tools as it
 
 
 def _positive_int(text: str) -> int:

@@ -9,8 +9,8 @@ Two layers, as everywhere in the project:
   (:func:`adapt_qos`) and input loading (:func:`load_source`: a bag directory, a bare ``.mcap``
   or a ``.csv`` log imported on the fly);
 - :class:`TracePlayer`, an rclpy node that publishes the recorded serialized bytes, unchanged,
-  from a dedicated thread, and :func:`main` (``python -m arm_bringup.player --ros-args -p
-  bag:=BAG``; ``arm play`` in :mod:`arm_bringup.cli_play` runs the same node).
+  from a dedicated thread, and :func:`main` (``python -m arm_rostools.player --ros-args -p
+  bag:=BAG``; ``arm play`` in :mod:`arm_rostools.cli.play` runs the same node).
 
 Behaviour (as ``ros2 bag play``, Jazzy)
 ---------------------------------------
@@ -129,7 +129,7 @@ from rclpy.node import Node
 from .bags import BagReader
 from .bags import qos as bag_qos
 from .bags.errors import BagError, BagMissingError, UnknownTopicError
-from .errors import ArmBringupError, ParameterError
+from .errors import ParameterError, RosToolsError
 
 __all__ = [
     "DEFAULT_CLOCK_HZ", "DEFAULT_NODE_NAME", "SWITCH_INTERVAL_S",
@@ -153,7 +153,7 @@ PUBLISH_RETRY_LIMIT_S = 30.0
 ROSBAG2_DEFAULT_DEPTH = 10
 
 
-class PlayerError(ArmBringupError):
+class PlayerError(RosToolsError):
     """Bad input for the player (unknown type, bad option); ``str`` is one line."""
 
 
@@ -194,46 +194,54 @@ class PlaySource:
     all_topics: list[str] = field(default_factory=list)
 
 
+#: Entry-point group of loaders for inputs that are not bags, by file suffix (``csv = pkg.mod:fn``).
+#: A loader is called ``fn(path, shown, wanted_topics, import_rate_hz) -> PlaySource`` and raises
+#: an :class:`~arm_rostools.errors.InputFormatError` for a malformed file.
+SOURCE_LOADERS_GROUP = "arm_rostools.play_sources"
+
+
+def source_loader(suffix: str) -> Callable[..., "PlaySource"] | None:
+    """The registered loader for files ending in ``.suffix`` (None: none installed)."""
+    import importlib.metadata
+
+    for ep in importlib.metadata.entry_points(group=SOURCE_LOADERS_GROUP):
+        if ep.name == suffix.lower():
+            return ep.load()
+    return None
+
+
 def load_source(path, topics: Sequence[str] | None = None,
                 import_rate_hz: float = 1000.0) -> PlaySource:
-    """Read what to play from a bag directory, a bare ``.mcap`` or a ``.csv`` collective log.
+    """Read what to play from a bag directory, a bare ``.mcap``, or a file a registered loader
+    reads (:data:`SOURCE_LOADERS_GROUP`; arm_bringup registers collective-lever ``.csv`` logs).
 
     ``topics`` (None or empty: all) are checked against the input: an unknown topic raises
-    :class:`arm_bringup.bags.errors.UnknownTopicError`. A missing or corrupt bag raises the
-    bag library's :class:`BagError`; a bad CSV :class:`arm_bringup.errors.LogFormatError`.
+    :class:`arm_rostools.bags.errors.UnknownTopicError`. A missing or corrupt bag raises the
+    bag library's :class:`BagError`; a malformed file of a loader an
+    :class:`~arm_rostools.errors.InputFormatError`.
     """
     p = Path(path)
     if not p.exists():
         raise BagMissingError(path, "no such file or directory")
     wanted = list(dict.fromkeys(topics or []))
-    if p.is_file() and p.suffix.lower() == ".csv":
-        return _load_csv(p, str(path), wanted, import_rate_hz)
+    if p.is_file() and p.suffix.lower() != ".mcap":
+        loader = source_loader(p.suffix.lstrip("."))
+        if loader is not None:
+            return loader(p, str(path), wanted, import_rate_hz)
     return _load_bag(str(path), wanted)
 
 
-def _check_topics(path: str, wanted: list[str], known: list[str]) -> None:
+def check_topics(path: str, wanted: list[str], known: list[str]) -> None:
+    """Raise :class:`UnknownTopicError` for a wanted topic that is not among ``known``."""
     for topic in wanted:
         if topic not in known:
             raise UnknownTopicError(path, topic, sorted(known))
 
 
-def _load_csv(p: Path, shown: str, wanted: list[str], import_rate_hz: float) -> PlaySource:
-    from . import collective_msgs, logs  # scipy: imported only for CSV input
-    from .process import PIPELINE_QOS
-    _check_topics(shown, wanted, [collective_msgs.TOPIC])
-    trace = logs.import_log(p, rate_hz=import_rate_hz)
-    messages = [PlayMessage(collective_msgs.TOPIC, data, int(stamp))
-                for stamp, data in collective_msgs.trace_messages(trace)]
-    profiles = tuple(bag_qos.parse_profiles(PIPELINE_QOS))  # what `arm import-log` records
-    info = TopicInfo(collective_msgs.TOPIC, collective_msgs.MSG_TYPE, profiles, len(messages))
-    start = messages[0].log_time_ns if messages else 0
-    return PlaySource(shown, [info], messages, start, [collective_msgs.TOPIC])
-
-
 def _load_bag(path: str, wanted: list[str]) -> PlaySource:
     with BagReader(path) as reader:
         infos = {t.name: t for t in reader.topics}
-        _check_topics(path, wanted, list(infos))
+        check_topics(path, wanted, list(infos))
         selected = wanted or list(infos)
         messages = [PlayMessage(m.topic, bytes(m.data), int(m.log_time_ns))
                     for m in reader.messages(topics=selected)]
@@ -829,7 +837,7 @@ class TracePlayer(Node):
                 raise ParameterError("parameter 'bag' (the bag or CSV to play) is not set")
             source = load_source(p["bag"], topics, float(p["import_rate_hz"]))
         elif topics:
-            _check_topics(source.path, topics, [t.name for t in source.topics])
+            check_topics(source.path, topics, [t.name for t in source.topics])
             source = PlaySource(source.path, [t for t in source.topics if t.name in topics],
                                 [m for m in source.messages if m.topic in topics],
                                 source.start_time_ns, source.all_topics)
@@ -1106,7 +1114,7 @@ def run_player(node_kwargs: dict | None = None, *, args: list[str] | None = None
 
 
 def _usage() -> str:
-    lines = ["usage: python -m arm_bringup.player --ros-args -p bag:=BAG [-p NAME:=VALUE ...]",
+    lines = ["usage: python -m arm_rostools.player --ros-args -p bag:=BAG [-p NAME:=VALUE ...]",
              "", "Plays a bag directory, a bare .mcap or a .csv collective log like "
              "`ros2 bag play`.", "", "parameters:"]
     for name, (default, text) in TracePlayer.PARAMETERS.items():
@@ -1115,11 +1123,11 @@ def _usage() -> str:
 
 
 def _input_errors() -> tuple[type[BaseException], ...]:
-    return (ArmBringupError, BagError)
+    return (RosToolsError, BagError)
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Console entry: ``python -m arm_bringup.player --ros-args -p bag:=BAG [-p rate:=2.0 ...]``.
+    """Console entry: ``python -m arm_rostools.player --ros-args -p bag:=BAG [-p rate:=2.0 ...]``.
 
     Exit codes: 0 played (or stopped by SIGINT/SIGTERM), 1 subscriber wait timed out or
     playback failed, 2 bad input (one line on stderr).

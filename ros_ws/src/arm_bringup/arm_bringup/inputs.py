@@ -1,0 +1,99 @@
+"""Pipeline input: the ``/inceptor/collective`` samples of a CSV log or a bag.
+
+- :func:`read_collective`: a log (imported on the fly, zero-phase) or a bag -> the samples,
+  each decoded once, with the exact serialized bytes the bag gets;
+- :func:`trace_messages` / :func:`samples_to_trace`: a :class:`~arm_bringup.logs.CollectiveTrace`
+  <-> the topic's messages;
+- :func:`load_csv_play_source`: the player's loader for ``.csv`` logs (registered under the
+  ``arm_rostools.play_sources`` entry point), so ``arm play LOG.csv`` offers what ``arm
+  import-log`` records and playing a log equals playing its imported bag.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from arm_pipeline import qos as pipeline_qos
+from arm_pipeline.codecs import collective
+from arm_pipeline.codecs.collective import CollectiveSample
+from arm_rostools.bags import BagReader
+from arm_rostools.bags import qos as bag_qos
+
+from .logs import CollectiveTrace, import_log
+
+
+def trace_messages(trace: CollectiveTrace) -> Iterator[tuple[int, bytes]]:
+    """``(stamp_ns, serialized JointTrajectory)`` for every sample of ``trace``, in time order."""
+    stamps = trace.stamps_ns
+    for k in range(len(trace)):
+        yield int(stamps[k]), collective.encode(CollectiveSample(
+            int(stamps[k]), trace.angle[k], trace.rate[k], trace.acceleration[k]))
+
+
+def samples_to_trace(samples: Iterable[CollectiveSample],
+                     source: dict[str, str] | None = None) -> CollectiveTrace:
+    """Arrays back from samples (e.g. read from a bag); no airframe data."""
+    s = list(samples)
+    return CollectiveTrace(
+        t=np.array([x.stamp_ns for x in s], dtype=np.int64) / 1e9,
+        angle=np.array([x.angle for x in s], dtype=float),
+        rate=np.array([x.rate for x in s], dtype=float),
+        acceleration=np.array([x.acceleration for x in s], dtype=float),
+        source=dict(source or {}))
+
+
+@dataclass
+class CollectiveInput:
+    """The samples of ``/inceptor/collective`` and where they came from.
+
+    ``messages`` pairs each decoded sample with its serialized JointTrajectory, so the stages
+    read the numbers once and the bag gets the exact bytes."""
+
+    path: Path
+    messages: list[tuple[CollectiveSample, bytes]]
+    metadata: dict[str, str] = field(default_factory=dict)
+
+    @classmethod
+    def from_payloads(cls, path: Path, payloads, metadata: dict[str, str] | None = None
+                      ) -> "CollectiveInput":
+        """From serialized messages (an iterable of bytes), decoding each once."""
+        return cls(path, [(collective.decode(data), data) for data in payloads],
+                   dict(metadata or {}))
+
+    @property
+    def duration_s(self) -> float:
+        """Sample time from the first to the last sample [s]."""
+        if not self.messages:
+            return 0.0
+        return (self.messages[-1][0].stamp_ns - self.messages[0][0].stamp_ns) * 1e-9
+
+
+def read_collective(path: str | os.PathLike, rate_hz: float = 1000.0) -> CollectiveInput:
+    """Samples from a CSV log (imported on the fly, zero-phase) or from a bag."""
+    path = Path(path)
+    if path.suffix.lower() == ".csv":
+        trace = import_log(path, rate_hz=rate_hz)
+        return CollectiveInput.from_payloads(path, (data for _, data in trace_messages(trace)),
+                                             trace.source)
+    bag = BagReader(path)
+    return CollectiveInput.from_payloads(path, (m.data for m in bag.messages([collective.TOPIC])),
+                                         bag.custom_metadata)
+
+
+def load_csv_play_source(path: Path, shown: str, wanted: list[str], import_rate_hz: float):
+    """The player's source for a collective-lever CSV log (``arm play LOG.csv``)."""
+    from arm_rostools.player import PlayMessage, PlaySource, TopicInfo, check_topics
+
+    check_topics(shown, wanted, [collective.TOPIC])
+    trace = import_log(path, rate_hz=import_rate_hz)
+    messages = [PlayMessage(collective.TOPIC, data, int(stamp))
+                for stamp, data in trace_messages(trace)]
+    profiles = tuple(bag_qos.parse_profiles(pipeline_qos.offered_profiles()))
+    info = TopicInfo(collective.TOPIC, collective.MSG_TYPE, profiles, len(messages))
+    start = messages[0].log_time_ns if messages else 0
+    return PlaySource(shown, [info], messages, start, [collective.TOPIC])

@@ -1,0 +1,56 @@
+"""``/arm/muscles/markers`` (visualization_msgs/MarkerArray): bones and muscle lines.
+
+Three markers in the cockpit frame: ``arm/bones`` (LINE_STRIP through the joint centres to
+the grip), ``arm/muscles`` (LINE_LIST, one segment per muscle from origin to insertion,
+coloured by a per-muscle value) and ``arm/joints`` (SPHERE_LIST at the body origins).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from geometry_msgs.msg import Point
+from std_msgs.msg import ColorRGBA
+from visualization_msgs.msg import Marker, MarkerArray
+
+from .stamps import stamp_from_ns
+from .topics import WORLD_FRAME
+
+
+def colour(value: float, low: float = 0.6, high: float = 1.4) -> ColorRGBA:
+    """Blue (``value`` <= low) through green (mid-way) to red (>= high)."""
+    u = float(np.clip((value - low) / (high - low), 0.0, 1.0))
+    return ColorRGBA(r=max(0.0, 2 * u - 1), g=1.0 - abs(2 * u - 1), b=max(0.0, 1 - 2 * u), a=1.0)
+
+
+def _points(xyz: np.ndarray) -> list[Point]:
+    return [Point(x=float(p[0]), y=float(p[1]), z=float(p[2])) for p in xyz]
+
+
+def _marker(stamp, namespace: str, ident: int, kind: int) -> Marker:
+    m = Marker()
+    m.header.stamp, m.header.frame_id = stamp, WORLD_FRAME
+    m.ns, m.id, m.type, m.action = namespace, ident, kind, Marker.ADD
+    m.pose.orientation.w = 1.0
+    return m
+
+
+def arm_markers(stamp_ns: int, body_origins: np.ndarray, joint_points: np.ndarray,
+                muscle_points: np.ndarray, muscle_values: np.ndarray, *, low: float = 0.6,
+                high: float = 1.4, namespace: str = "arm") -> MarkerArray:
+    """Bones through ``joint_points`` (n, 3) [m], muscles from ``muscle_points`` (25, 2, 3) [m]
+    coloured by ``muscle_values`` (25,) on the scale ``low``..``high`` (l/L0 0.6..1.4 by
+    default; activations 0..1 once they exist), joints at ``body_origins`` (k, 3) [m]."""
+    stamp = stamp_from_ns(stamp_ns)
+    bones = _marker(stamp, f"{namespace}/bones", 0, Marker.LINE_STRIP)
+    bones.scale.x = 0.015
+    bones.color = ColorRGBA(r=0.9, g=0.9, b=0.85, a=1.0)
+    bones.points = _points(joint_points)
+    muscles = _marker(stamp, f"{namespace}/muscles", 1, Marker.LINE_LIST)
+    muscles.scale.x = 0.004
+    muscles.points = _points(muscle_points.reshape(-1, 3))
+    muscles.colors = [c for v in muscle_values for c in (colour(v, low, high),) * 2]
+    joints = _marker(stamp, f"{namespace}/joints", 2, Marker.SPHERE_LIST)
+    joints.scale.x = joints.scale.y = joints.scale.z = 0.03
+    joints.color = ColorRGBA(r=0.3, g=0.3, b=0.3, a=1.0)
+    joints.points = _points(body_origins)
+    return MarkerArray(markers=[bones, muscles, joints])
