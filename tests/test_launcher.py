@@ -1,4 +1,4 @@
-"""Graph launcher (arm_rostools.launcher, `arm launch`): graph files, process handling, exits.
+"""Graph launcher (arm_rostools.launch, `arm launch`): graph files, process handling, exits.
 
 Most process-handling tests use tests/ros_helpers/plain_proc.py (no rclpy, starts in ~50 ms);
 the crash test uses real ROS nodes.
@@ -17,8 +17,8 @@ import pytest
 import yaml
 
 from arm_rostools.errors import GraphError, RosToolsError
-from arm_rostools.launcher import (EXIT_INTERRUPTED, EXIT_NODE_FAILED, Graph, NodeSpec,
-                                  default_sink, launch)
+from arm_rostools.launch import (EXIT_INTERRUPTED, EXIT_NODE_FAILED, Graph, NodeSpec,
+                                 default_sink, launch)
 from arm_rostools.ros_env import DomainLease
 
 HELPERS = Path(__file__).parent / "ros_helpers"
@@ -97,7 +97,7 @@ nodes:
     remappings: {/test/joint_states: /demo/js}
     env: {TOKEN: xyz}
   - name: relay
-    function: arm_rostools.launcher:_run_node
+    function: arm_rostools.launch.child:run_node
     parameters: [params.yaml, {k: 1}]
     remappings: ["/test/relayed:=/demo/out"]
     on_exit: shutdown
@@ -122,7 +122,7 @@ def test_yaml_graph_equals_python_graph_and_builds_commands(tmp_path):
                  parameters={"token": "abc", "rate_hz": 20, "names": ["a", "b"],
                              "gains": [1, 2.5], "nested": {"x": True}},
                  remappings={"/test/joint_states": "/demo/js"}, env={"TOKEN": "xyz"}),
-        NodeSpec("relay", function="arm_rostools.launcher:_run_node",
+        NodeSpec("relay", function="arm_rostools.launch.child:run_node",
                  parameters=["params.yaml", {"k": 1}], remappings=["/test/relayed:=/demo/out"],
                  on_exit="shutdown"),
     ])
@@ -137,7 +137,7 @@ def test_yaml_graph_equals_python_graph_and_builds_commands(tmp_path):
     params_dir = tmp_path / "p"
     params_dir.mkdir()
     cmd = from_file.command("talker", params_dir)
-    assert cmd[:6] == [sys.executable, "-m", "arm_rostools.launcher", "--run-node", "script",
+    assert cmd[:6] == [sys.executable, "-m", "arm_rostools.launch", "--run-node", "script",
                        talker.script]
     ros = cmd.index("--ros-args")
     assert cmd[6:ros] == ["--flag", "3"]
@@ -149,7 +149,7 @@ def test_yaml_graph_equals_python_graph_and_builds_commands(tmp_path):
         "nested": {"x": True}}}}
 
     cmd = from_file.command("relay", params_dir)
-    assert cmd[4:6] == ["function", "arm_rostools.launcher:_run_node"]
+    assert cmd[4:6] == ["function", "arm_rostools.launch.child:run_node"]
     files = [cmd[i + 1] for i, a in enumerate(cmd) if a == "--params-file"]
     assert files[0] == str(tmp_path / "params.yaml")
     assert yaml.safe_load(Path(files[1]).read_text()) == {"/**": {"ros__parameters": {"k": 1}}}
@@ -393,32 +393,42 @@ def test_shutdown_policy_ends_graph_successfully():
     assert run.processes_alive() == []
 
 
+class Lines(list):
+    """Output lines of a subprocess, appended by reader threads; :meth:`wait` blocks on a
+    condition notified at each new line, so it ends as soon as the line is there."""
+
+    def __init__(self):
+        super().__init__()
+        self.cond = threading.Condition()
+
+    def add(self, line):
+        with self.cond:
+            self.append(line)
+            self.cond.notify_all()
+
+    def wait(self, predicate, timeout=30.0):
+        with self.cond:
+            if not self.cond.wait_for(lambda: predicate(self), timeout):
+                raise AssertionError(f"timed out; output so far: {list(self)}")
+
+
 def _launcher_process(tmp_path, nodes_yaml):
     path = tmp_path / "graph.yaml"
     path.write_text(nodes_yaml)
     proc = subprocess.Popen([sys.executable, "-m", "arm_bringup.cli", "launch", str(path),
                              "--sigint-timeout", "3"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    lines = []
+    lines = Lines()
 
     def read(stream):
         for line in stream:
-            lines.append(line.rstrip("\n"))
+            lines.add(line.rstrip("\n"))
 
     threads = [threading.Thread(target=read, args=(s,), daemon=True)
                for s in (proc.stdout, proc.stderr)]
     for t in threads:
         t.start()
     return proc, lines, threads
-
-
-def _wait_for(lines, predicate, timeout=30.0):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if predicate(lines):
-            return
-        time.sleep(0.05)
-    raise AssertionError(f"timed out; output so far: {lines}")
 
 
 GRAPH_OF_TWO = f"""\
@@ -431,8 +441,8 @@ nodes:
 def test_ctrl_c_of_arm_launch_stops_every_node(tmp_path):
     proc, lines, threads = _launcher_process(tmp_path, GRAPH_OF_TWO)
     try:
-        _wait_for(lines, lambda ls: "[one] ready" in ls
-                  and any(line.startswith("[two] token_talker") for line in ls))
+        lines.wait(lambda ls: "[one] ready" in ls
+                   and any(line.startswith("[two] token_talker") for line in ls))
         proc.send_signal(signal.SIGINT)
         rc = proc.wait(timeout=30)
     finally:
@@ -454,8 +464,8 @@ def test_nodes_do_not_outlive_a_killed_launcher(tmp_path):
     process group (grandchildren included)."""
     proc, lines, threads = _launcher_process(tmp_path, GRAPH_OF_TWO)
     try:
-        _wait_for(lines, lambda ls: "[one] ready" in ls
-                  and any(line.startswith("[two] token_talker") for line in ls))
+        lines.wait(lambda ls: "[one] ready" in ls
+                   and any(line.startswith("[two] token_talker") for line in ls))
         pids = started_pids(lines)
         child = int(next(line.split()[-1] for line in lines
                          if line.startswith("[one] child pid")))
@@ -467,3 +477,52 @@ def test_nodes_do_not_outlive_a_killed_launcher(tmp_path):
     assert set(pids) == {"one", "two"}
     # The nodes are children of the killed launcher; once they exit, init reaps them.
     assert wait_gone([*pids.values(), child], timeout=30, check=not_running) == []
+
+
+# --------------------------------------------------------------------------------------------
+# python -m arm_rostools.launch: the command on its own, and the node entry
+
+
+def _python_m_launch(*args):
+    return subprocess.run([sys.executable, "-m", "arm_rostools.launch", *map(str, args)],
+                          capture_output=True, text=True, timeout=60)
+
+
+def test_python_m_launch_runs_a_graph_to_its_end(tmp_path):
+    path = tmp_path / "graph.yaml"
+    path.write_text(f"""\
+name: standalone
+nodes:
+  - {{name: job, script: {PLAIN}, args: [--say-out, hello, --exit-after, 0],
+      on_exit: shutdown}}
+""")
+    res = _python_m_launch(path, "--sigint-timeout", "3")
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.splitlines() == ["[job] hello", "[job] ready"]
+    err = res.stderr.splitlines()
+    assert re.fullmatch(r"\[launch\] graph 'standalone': 1 node\(s\), ROS_DOMAIN_ID=\d+ "
+                        r"\(localhost discovery\)", err[0])
+    # the node was started through the same module's --run-node entry
+    assert re.search(r"started 'job' \(pid \d+\): \S+ -m arm_rostools\.launch --run-node "
+                     r"script ", "\n".join(err))
+    assert err[-1] == "[launch] graph 'standalone' stopped: node 'job' finished"
+
+
+def test_python_m_launch_exit_codes_of_a_failing_node_and_a_bad_graph(tmp_path):
+    path = tmp_path / "graph.yaml"
+    path.write_text(f"nodes:\n  - {{name: job, script: {PLAIN}, args: [--exit-after, 0, "
+                    "--code, 3]}\n")
+    res = _python_m_launch(path)
+    assert res.returncode == EXIT_NODE_FAILED
+    assert res.stderr.splitlines()[-1] == ("[launch] graph 'graph' failed: node 'job' died "
+                                           "unexpectedly (exit code 3)")
+    path.write_text("nodes:\n  - {name: a, module: os, colour: red}\n")
+    res = _python_m_launch(path)
+    assert res.returncode == 2 and res.stdout == ""
+    assert res.stderr == (f"python -m arm_rostools.launch: error: {path}: node 'a': unknown "
+                          "key 'colour' (allowed: args, env, executable, function, module, "
+                          "name, namespace, on_exit, package, parameters, remappings, rename, "
+                          "script)\n")
+    res = _python_m_launch("--run-node")
+    assert res.returncode == 2
+    assert res.stderr.startswith("usage: python -m arm_rostools.launch --run-node KIND TARGET")

@@ -1,17 +1,23 @@
-"""`arm launch GRAPH.yaml`: start a graph of nodes (see :mod:`arm_rostools.launcher`).
+"""`arm launch GRAPH.yaml`: start a graph of nodes (see ``docs/rostools/launch.md``).
 
 Each node runs as its own process with localhost discovery and one ROS_DOMAIN_ID (a free one is
 leased and printed unless ``--domain-id`` is given); output lines are prefixed ``[node]``.
 A node that dies stops the others: exit status 1 and a last line naming it. Ctrl-C stops all
-nodes (exit status 130). A bad graph file raises :class:`arm_bringup.errors.GraphError`
-(``arm: error: FILE: problem``, exit status 2).
+nodes (exit status 130). A bad graph file raises :class:`arm_rostools.errors.GraphError`
+(``arm: error: FILE: problem``, exit status 2). :func:`main` is the same command on its own,
+for ``python -m arm_rostools.launch``.
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
 
-from ..launcher import Graph, launch
+from ..errors import RosToolsError
+from ..launch import EXIT_INTERRUPTED, Graph, launch
+
+#: Exit status for bad input (a bad graph file, a bad option), as argparse uses.
+EXIT_BAD_INPUT = 2
 
 
 def _domain_id(text: str) -> int:
@@ -34,14 +40,15 @@ def _seconds(text: str) -> float:
     return value
 
 
-def register(subparsers) -> None:
-    """Add the `launch` subcommand to ``subparsers`` (an argparse subparsers action)."""
-    p = subparsers.add_parser(
-        "launch", help="start a graph of nodes from a YAML graph file",
-        description="Start every node of GRAPH (YAML, see arm_rostools.launcher) as a separate "
-                    "process with localhost discovery and one ROS_DOMAIN_ID; forward their "
-                    "output prefixed with [node]; when a node dies, stop the others and exit 1 "
-                    "naming it. Ctrl-C stops all nodes (exit 130).")
+DESCRIPTION = ("Start every node of GRAPH (YAML, see docs/rostools/launch.md) as a separate "
+               "process with localhost discovery and one ROS_DOMAIN_ID; forward their output "
+               "prefixed with [node]; when a node dies, stop the others and exit 1 naming it. "
+               "Ctrl-C stops all nodes (exit 130).")
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The options of the command, shared by `arm launch` and ``python -m
+    arm_rostools.launch`` so the two can never drift apart."""
     p.add_argument("graph", metavar="GRAPH.yaml", help="graph file")
     p.add_argument("--domain-id", type=_domain_id, default=None, metavar="N",
                    help="ROS_DOMAIN_ID to use (default: lease a free one and print it)")
@@ -52,7 +59,36 @@ def register(subparsers) -> None:
     p.set_defaults(func=cmd_launch)
 
 
+def register(subparsers) -> None:
+    """Add the `launch` subcommand to ``subparsers`` (an argparse subparsers action)."""
+    p = subparsers.add_parser("launch", help="start a graph of nodes from a YAML graph file",
+                              description=DESCRIPTION)
+    add_arguments(p)
+
+
 def cmd_launch(args: argparse.Namespace) -> int:
     graph = Graph.from_yaml(args.graph)  # GraphError (one line, file named) before any start
     return launch(graph, domain_id=args.domain_id, sigint_timeout=args.sigint_timeout,
                   sigterm_timeout=args.sigterm_timeout)
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line usage errors and exit status 2, as `arm` has."""
+
+    def error(self, message: str) -> None:  # noqa: D401 - argparse API
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message} (try '{self.prog} --help')\n")
+
+
+def main(argv: list[str] | None = None, *, prog: str = "arm launch") -> int:
+    """The command without the `arm` front end: bad input is one line ``PROG: error: ...``
+    and exit status 2 (no traceback), Ctrl-C before the graph runs is 130."""
+    parser = _Parser(prog=prog, description=DESCRIPTION)
+    add_arguments(parser)
+    args = parser.parse_args(argv)
+    try:
+        return cmd_launch(args)
+    except RosToolsError as exc:
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        return EXIT_INTERRUPTED
