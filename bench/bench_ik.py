@@ -1,4 +1,5 @@
-"""Benchmark: IK samples per second (all three levels) on the shipped sample.
+"""Benchmark: IK samples per second (all three levels, decode and encode included) on the
+shipped sample.
 
 Runs the collective pilot's left arm through the first ``--seconds`` of
 ``bags/liverpool_collective_sample.csv`` (imported at 1 kHz, zero-phase filtered) and prints
@@ -17,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from arm_bringup.inputs import trace_messages
 from arm_bringup.logs import import_log
 from arm_ik.stage import IKStage
 
@@ -29,11 +31,11 @@ def main() -> None:
     args = parser.parse_args()
     trace = import_log(SAMPLE, rate_hz=1000.0)
     n = int(args.seconds * 1000) + 1
-    stage = IKStage("collective_pilot", "collective")
-    stamps = trace.stamps_ns
+    stage = IKStage()
+    payloads = [data for _, data in trace_messages(trace)][:n]
     start = time.perf_counter()
-    for k in range(n):
-        stage.process(int(stamps[k]), trace.angle[k], trace.rate[k], trace.acceleration[k])
+    for data in payloads:
+        stage.process(data)
     ik_rate = n / (time.perf_counter() - start)
 
     model = stage.model
@@ -47,8 +49,9 @@ def main() -> None:
             m += 1
     model_rate = m / (time.perf_counter() - start)
     st = stage.stats
-    print(f"IK samples solved: {st.solved} (max Newton iterations {st.max_iterations}, "
-          f"max residuals " + ", ".join(f"{k.split('_')[0]} {v:.1e}" for k, v in st.worst.items())
+    print(f"IK samples solved: {st.processed} (max Newton iterations {stage.max_iterations}, "
+          f"max residuals "
+          + ", ".join(f"{k.split('_')[0]} {v:.1e}" for k, v in stage.worst.items())
           + ")")
     print(f"{'measurement':<44} {'rate 1/s':>10}")
     print(f"{'IK, three levels, per sample':<44} {ik_rate:>10.0f}")

@@ -207,23 +207,43 @@ def test_cockpit_twist_and_acceleration_are_derivatives_of_the_pose():
 
 
 # ------------------------------------------------------------------ the IK stage (node core)
+def _lever(stamp_ns: int, angle: float) -> bytes:
+    """Serialized /inceptor/collective sample, as the node's raw subscription hands it over."""
+    from arm_pipeline.codecs import collective
+
+    return collective.encode(collective.CollectiveSample(stamp_ns, angle, 0.0, 0.0))
+
+
+def _decoded(outputs):
+    from rclpy.serialization import deserialize_message
+
+    from arm_pipeline.topics import contract
+    from arm_rostools.msgtypes import message_class
+
+    return [(t, deserialize_message(data, message_class(contract(t).type_name)))
+            for t, data in outputs]
+
+
 def test_stage_lever_jump_gives_error_diagnostics_and_publishes_nothing():
-    from diagnostic_msgs.msg import DiagnosticStatus
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+    from rclpy.serialization import deserialize_message
 
     from arm_ik.errors import IKError
-    from arm_ik.stage import IKStage, TOPIC_DIAGNOSTICS, TOPIC_KINEMATICS
+    from arm_ik.stage import IKStage
+    from arm_pipeline.topics import DIAGNOSTICS, JOINT_KINEMATICS
 
     stage = IKStage()
     ref = stage.cockpit.reference_angle
-    out = stage.process(0, ref, 0.0, 0.0)
+    out = _decoded(stage.process(_lever(0, ref)))
     topics = [t for t, _ in out]
-    assert TOPIC_KINEMATICS in topics and TOPIC_DIAGNOSTICS in topics
-    with pytest.raises(IKError, match="lever jump"):
-        stage.process(1_000_000, ref + np.radians(15.0), 0.0, 0.0)
-    report = stage.error_report(1_000_000, IKError("lever jump at t = 0.001 s"))
+    assert JOINT_KINEMATICS in topics and DIAGNOSTICS in topics
+    with pytest.raises(IKError, match="lever jump") as info:
+        stage.process(_lever(1_000_000, ref + np.radians(15.0)))
+    report = deserialize_message(stage.error_report(info.value), DiagnosticArray)
     status = report.status[0]
     assert status.level == DiagnosticStatus.ERROR and "lever jump" in status.message
-    assert stage.stats.solved == 1 and stage.stats.received == 2
+    assert report.header.stamp.nanosec == 1_000_000  # at the failed sample's time
+    assert stage.stats.processed == 1 and stage.stats.received == 2
     # every published number is finite
     for _, msg in out:
         if hasattr(msg, "points"):
@@ -232,17 +252,30 @@ def test_stage_lever_jump_gives_error_diagnostics_and_publishes_nothing():
 
 
 def test_stage_counts_missing_input_samples():
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+    from rclpy.serialization import deserialize_message
+
     from arm_ik.stage import IKStage
 
     stage = IKStage()
     ref = stage.cockpit.reference_angle
     for k in (0, 1, 2, 5, 6):  # samples 3 and 4 missing at 1 kHz
-        stage.process(k * 1_000_000, ref, 0.0, 0.0)
+        stage.process(_lever(k * 1_000_000, ref))
     assert stage.stats.drops == 2
-    from diagnostic_msgs.msg import DiagnosticStatus
-
-    status = stage.report(6_000_000).status[0]
+    status = deserialize_message(stage.report(), DiagnosticArray).status[0]
     assert status.level == DiagnosticStatus.WARN and "2 input samples missing" in status.message
+
+
+def test_stage_rejects_time_going_backwards():
+    from arm_ik.stage import IKStage
+    from arm_pipeline.errors import SampleTimeError
+
+    stage = IKStage()
+    ref = stage.cockpit.reference_angle
+    stage.process(_lever(2_000_000, ref))
+    with pytest.raises(SampleTimeError, match="not increasing at 0.001000 s"):
+        stage.process(_lever(1_000_000, ref))
+    assert stage.stats.processed == 1
 
 
 def test_stage_rejects_a_pilot_on_the_wrong_side_and_uses_the_stated_sample_rate():
@@ -250,9 +283,20 @@ def test_stage_rejects_a_pilot_on_the_wrong_side_and_uses_the_stated_sample_rate
     from arm_ik.stage import IKStage
 
     with pytest.raises(IKError, match="held with the left hand"):
-        IKStage(side="right")
-    stage = IKStage(side="left", sample_rate=1000.0)
+        IKStage.from_parameters(side="right")
+    stage = IKStage.from_parameters(side="left", sample_rate=1000.0)
     ref = stage.cockpit.reference_angle
     for k in (0, 2, 3):  # sample 1 missing: detected although the first gap is the only one
-        stage.process(k * 1_000_000, ref, 0.0, 0.0)
+        stage.process(_lever(k * 1_000_000, ref))
     assert stage.stats.drops == 1
+
+
+def test_stage_parameters_are_typed():
+    from arm_ik.stage import IKStage
+    from arm_pipeline.errors import StageConfigError
+
+    with pytest.raises(StageConfigError, match="'w_q': 'big' is not a float"):
+        IKStage.from_parameters(w_q="big")
+    with pytest.raises(StageConfigError, match="unknown parameter"):
+        IKStage.from_parameters(presets="collective_pilot")
+    assert IKStage.from_parameters(w_q=1).config.w_q == 1.0  # ints are fine for floats

@@ -12,8 +12,8 @@ from rclpy.serialization import deserialize_message
 from trajectory_msgs.msg import JointTrajectory
 
 from arm_rostools.bags import BagReader, verify
-from arm_bringup.process import process
-from arm_bringup.run import PER_SAMPLE, run
+from arm_bringup.batch import process
+from arm_bringup.live import run
 
 from conftest import SAMPLE, short_log, unreachable_cockpit
 
@@ -40,7 +40,9 @@ def test_live_graph_records_every_sample_and_equals_the_batch_path(batch, tmp_pa
     log, expected = batch
     summary = run(log, tmp_path / "live", rate=rate)
     assert not summary.problems, summary.text()
-    for topic in PER_SAMPLE:
+    assert summary.per_sample == ["/inceptor/collective", "/arm/joint_states",
+                                  "/arm/joint_kinematics"]
+    for topic in summary.per_sample:
         assert summary.counts[topic] == summary.input_samples == len(expected)
     got = _kinematics(summary.output)
     assert got.keys() == expected.keys()

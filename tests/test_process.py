@@ -14,7 +14,7 @@ from trajectory_msgs.msg import JointTrajectory
 from arm_rostools.bags import BagReader, verify
 from arm_pipeline.codecs.collective import decode as deserialize_collective
 from arm_bringup.logs import import_log
-from arm_bringup.process import BatchPipeline, CollectiveInput, ProcessingError, import_to_bag, process
+from arm_bringup.batch import BatchPipeline, CollectiveInput, ProcessingError, import_to_bag, process
 from arm_ik.cockpit import load_cockpit
 
 from conftest import SAMPLE, short_log, unreachable_cockpit
@@ -121,15 +121,15 @@ def test_shipped_sample_residuals_and_rates():
     from arm_bringup.inputs import trace_messages
 
     pipeline = BatchPipeline()
-    stage = pipeline.ik
+    stage = pipeline.stages[0]
     q, qd, qdd = [], [], []
     for topic, _, data in pipeline.run(CollectiveInput.from_payloads(
             SAMPLE, (data for _, data in trace_messages(trace)))):
         if topic == "/arm/joint_kinematics":
             p = deserialize_message(data, JointTrajectory).points[0]
             q.append(p.positions), qd.append(p.velocities), qdd.append(p.accelerations)
-    assert stage.stats.solved == len(trace) == 60001 and stage.stats.drops == 0
-    assert max(stage.stats.worst.values()) <= 1e-9, stage.stats.worst
+    assert stage.stats.processed == len(trace) == 60001 and stage.stats.drops == 0
+    assert max(stage.worst.values()) <= 1e-9, stage.worst
     q, qd, qdd, h = np.array(q), np.array(qd), np.array(qdd), 1e-3
     inner = slice(10, -10)
     err_qd = np.max(np.abs(np.gradient(q, h, axis=0) - qd)[inner])

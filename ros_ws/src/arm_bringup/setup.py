@@ -18,7 +18,7 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            "arm = arm_bringup.cli:main",
+            "arm = arm_bringup.cli.main:main",
         ],
         # the player plays collective-lever CSV logs directly (arm_rostools.player.load_source)
         "arm_rostools.play_sources": ["csv = arm_bringup.inputs:load_csv_play_source"],

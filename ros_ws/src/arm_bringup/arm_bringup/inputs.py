@@ -87,7 +87,7 @@ def read_collective(path: str | os.PathLike, rate_hz: float = 1000.0) -> Collect
 
 def load_csv_play_source(path: Path, shown: str, wanted: list[str], import_rate_hz: float):
     """The player's source for a collective-lever CSV log (``arm play LOG.csv``)."""
-    from arm_rostools.player import PlayMessage, PlaySource, TopicInfo, check_topics
+    from arm_rostools.play.source import PlayMessage, PlaySource, TopicInfo, check_topics
 
     check_topics(shown, wanted, [collective.TOPIC])
     trace = import_log(path, rate_hz=import_rate_hz)

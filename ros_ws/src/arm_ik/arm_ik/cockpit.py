@@ -30,7 +30,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from arm_model import ArmModel
-from arm_model.data import _Fields, read_yaml
+from arm_model.data import FieldReader, read_yaml
 from arm_model.errors import ModelDataError
 from arm_model.rotations import rot_y
 
@@ -126,7 +126,7 @@ def load_cockpit(name_or_path: str | Path) -> LeverCockpit:
         if not path.exists():
             raise ModelDataError(str(name_or_path), "<name>",
                                  f"unknown cockpit (known: {', '.join(cockpit_names())})")
-    f = _Fields(path)
+    f = FieldReader(path)
     doc = read_yaml(path)
     side = f.text(doc, "side", "", ("left", "right"))
     direction = f.vector(doc, "lever_direction", "", 3)

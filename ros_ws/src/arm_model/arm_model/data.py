@@ -47,8 +47,9 @@ def read_yaml(path: str | Path) -> dict[str, Any]:
     return doc
 
 
-class _Fields:
-    """Typed accessors that name the file and the dotted field on every failure."""
+class FieldReader:
+    """Typed accessors of a YAML data file that name the file and the dotted field on every
+    failure (public: cockpit and other configuration readers use it too)."""
 
     def __init__(self, path: str | Path) -> None:
         self.path = str(path)
@@ -152,7 +153,7 @@ class JointData:
 def load_presets(path: str | Path | None = None) -> dict[str, Preset]:
     """Load every preset of ``segments.yaml`` (or of ``path``), converting to SI."""
     path = path or data_path("segments.yaml")
-    f = _Fields(path)
+    f = FieldReader(path)
     doc = read_yaml(path)
     presets = f.get(doc, "presets", "")
     if not isinstance(presets, dict) or not presets:
@@ -188,7 +189,7 @@ def load_presets(path: str | Path | None = None) -> dict[str, Preset]:
 def load_geometry(path: str | Path | None = None) -> Geometry:
     """Load ``geometry.yaml`` (thesis Table 4), converting to SI."""
     path = path or data_path("geometry.yaml")
-    f = _Fields(path)
+    f = FieldReader(path)
     doc = read_yaml(path)
     ref = f.get(doc, "reference_lengths_mm", "")
     com = f.get(doc, "centre_of_mass_mm", "")
@@ -204,7 +205,7 @@ def load_geometry(path: str | Path | None = None) -> Geometry:
 def load_muscles(path: str | Path | None = None) -> MuscleData:
     """Load ``muscles.yaml`` (thesis Tables 5-6), converting to SI and checking the order."""
     path = path or data_path("muscles.yaml")
-    f = _Fields(path)
+    f = FieldReader(path)
     doc = read_yaml(path)
     items = f.get(doc, "muscles", "")
     if not isinstance(items, list) or len(items) != 25:
@@ -238,7 +239,7 @@ def load_muscles(path: str | Path | None = None) -> MuscleData:
 def load_joints(path: str | Path | None = None) -> JointData:
     """Load ``joints.yaml``: the 7 joint names (thesis order) and ranges of motion in rad."""
     path = path or data_path("joints.yaml")
-    f = _Fields(path)
+    f = FieldReader(path)
     doc = read_yaml(path)
     items = f.get(doc, "joints", "")
     if not isinstance(items, list) or len(items) != 7:

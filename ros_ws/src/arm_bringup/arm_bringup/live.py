@@ -1,40 +1,41 @@
 """``arm run``: the live graph on a log or bag, every topic recorded, a summary printed.
 
-Graph (separate processes, one exclusive ROS domain, localhost discovery):
+Graph (separate processes, one exclusive ROS domain, localhost discovery), derived from the
+pipeline description (:data:`arm_bringup.stages.PIPELINE`):
 
-    player (the log or bag, /inceptor/collective)  ->  arm_ik  ->  recorder (runs/<name>/)
-                     \\______________________________________________/
+    player (the log or bag, /inceptor/collective) -> stage nodes, in order -> recorder
 
-The player starts only when the recorder subscribes to every IK output and the run's own
-monitor is matched with the IK node, and it waits until the IK node and the recorder subscribe
-to its topic before it plays: nothing is published before its readers exist. Every pipeline topic is reliable with a queue deep enough for the
-whole 60 s trace (:data:`arm_bringup.process.PIPELINE_DEPTH`), so a stage slower than the
-replay rate falls behind but loses nothing; the run then waits until the IK has answered every
-input sample. Drops are not assumed away: the recorded bag is counted afterwards, and a topic
-with fewer messages than the input (or a node that died) makes the run fail (exit 1) and say
-which.
+The player starts only when the recorder subscribes to every stage output and the run's
+monitor hears every stage's diagnostics publisher, and it waits until the first stage and the
+recorder subscribe to its topic before it plays: nothing is published before its readers
+exist. Every pipeline topic is reliable with a queue deep enough for a whole trace
+(:data:`arm_pipeline.qos.PIPELINE_DEPTH`), so a stage slower than the replay falls behind but
+loses nothing; the run waits until the last stage has processed every input sample (its
+progress diagnostics). Drops are not assumed away: the recorded bag is counted afterwards, and
+a per-sample topic with fewer messages than the input (or a node that died) fails the run
+(exit 1) and says which.
 """
 
 from __future__ import annotations
 
 import sys
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from datetime import datetime
 from pathlib import Path
+from typing import Any
 
 from arm_rostools.bags import BagReader
-from arm_pipeline.topics import COLLECTIVE as INPUT_TOPIC
-from .errors import ArmBringupError
-from arm_rostools.launcher import Graph, NodeSpec
-from .inputs import read_collective
+from arm_rostools.launch import Graph, NodeSpec
 from arm_rostools.ros_env import DomainLease
 
-#: Topics of the live pipeline that the run records (all of them).
-RECORDED = ("/inceptor/collective", "/arm/joint_states", "/arm/joint_kinematics",
-            "/arm/muscles/markers", "/diagnostics")
-#: One message per input sample on these (the rest are decimated).
-PER_SAMPLE = ("/inceptor/collective", "/arm/joint_states", "/arm/joint_kinematics")
+from .errors import ArmBringupError
+from .inputs import read_collective
+from .monitor import RunMonitor
+from .stages import PIPELINE, Pipeline, settings as run_settings
+
+RECORDER_NODE = "arm_recorder"
 
 
 class RunError(ArmBringupError):
@@ -50,23 +51,26 @@ class RunSummary:
     sample_duration_s: float
     wall_s: float
     streaming_s: float
+    topics: list[str] = field(default_factory=list)
+    per_sample: list[str] = field(default_factory=list)
     problems: list[str] = field(default_factory=list)
 
     @property
     def real_time_factor(self) -> float:
-        """Sample time per wall time from the first to the last IK report (start-up excluded)."""
+        """Sample time per wall time from the first to the last progress report of the last
+        stage (start-up excluded)."""
         return self.sample_duration_s / self.streaming_s if self.streaming_s > 0 else float("nan")
 
     def text(self) -> str:
         lines = [f"run recorded to {self.output} (ROS_DOMAIN_ID {self.domain_id})",
                  f"  input: {self.input_samples} samples, {self.sample_duration_s:.3f} s of "
                  f"sample time; wall time {self.wall_s:.1f} s, of which {self.streaming_s:.1f} s "
-                 f"from the first to the last IK progress report (real-time factor "
-                 f"{self.real_time_factor:.2f})",
+                 f"from the first to the last progress report of the last stage (real-time "
+                 f"factor {self.real_time_factor:.2f})",
                  f"  {'topic':<26} {'recorded':>9} {'expected':>9} {'dropped':>8}"]
-        for topic in RECORDED:
+        for topic in self.topics:
             n = self.counts.get(topic, 0)
-            if topic in PER_SAMPLE:
+            if topic in self.per_sample:
                 lines.append(f"  {topic:<26} {n:>9} {self.input_samples:>9} "
                              f"{self.input_samples - n:>8}")
             else:
@@ -76,15 +80,16 @@ class RunSummary:
         return "\n".join(lines)
 
 
-def build_graphs(input_path: Path, output: Path, rate: float, preset: str, cockpit: str
-                 ) -> tuple[Graph, Graph]:
-    """(pipeline graph: recorder and stages, player graph), started in that order."""
-    recorder = NodeSpec("recorder", module="arm_rostools.recorder",
-                        args=[*RECORDED, "-o", str(output)], rename=False)
-    ik = NodeSpec("arm_ik", module="arm_ik.node",
-                  parameters={"preset": preset, "cockpit": cockpit})
-    player = NodeSpec("player", module="arm_rostools.player", on_exit="ignore",
+def build_graphs(input_path: Path, output: Path, rate: float, settings: Mapping[str, Any],
+                 pipeline: Pipeline = PIPELINE) -> tuple[Graph, Graph]:
+    """(pipeline graph: recorder and stage nodes, player graph), started in that order."""
+    recorder = NodeSpec("recorder", module="arm_rostools.record",
+                        args=[*pipeline.topics(), "-o", str(output)], rename=False)
+    stages = [NodeSpec(entry.name, **entry.node_launch(),
+                       parameters=entry.parameters_for(settings)) for entry in pipeline.entries]
+    player = NodeSpec("player", module="arm_rostools.play", on_exit="ignore",
                       parameters={"bag": str(input_path), "rate": float(rate),
+                                  # the first stage and the recorder
                                   "wait_for_subscribers": 2,
                                   "wait_for_subscribers_timeout": 60.0,
                                   # a slower stage still holds unacknowledged samples when
@@ -93,45 +98,32 @@ def build_graphs(input_path: Path, output: Path, rate: float, preset: str, cockp
                                   # 1 kHz needs ~1 ms precision, not the default 0.3 ms
                                   # spin-wait (30 % of a core the stages need)
                                   "spin_threshold_us": 50.0})
-    return Graph([recorder, ik], name="arm run"), Graph([player], name="arm run player")
+    return (Graph([recorder, *stages], name="arm run"),
+            Graph([player], name="arm run player"))
 
 
-def _ik_progress(collector) -> tuple[int, str]:
-    """(samples solved, error message or "") from the IK node's latest diagnostics."""
-    from arm_ik.stage import DIAGNOSTIC_NAME
-    from diagnostic_msgs.msg import DiagnosticStatus
-
-    for msg in reversed(collector.messages("/diagnostics")):
-        for status in msg.status:
-            if status.name == DIAGNOSTIC_NAME:
-                values = {kv.key: kv.value for kv in status.values}
-                error = status.message if status.level == DiagnosticStatus.ERROR else ""
-                return int(values.get("samples_solved", 0)), error
-    return 0, ""
-
-
-def _wait_until_ready(collector, pipeline_run, timeout: float = 60.0) -> None:
-    """Until the recorder subscribes to every stage output and the monitor is matched."""
-    outputs = [t for t in RECORDED if t != INPUT_TOPIC]
+def _wait_until_ready(monitor: RunMonitor, pipeline: Pipeline, graph_run,
+                      timeout: float = 60.0) -> None:
+    """Until the recorder subscribes to every stage output and every stage's diagnostics
+    publisher is matched with the monitor."""
+    outputs = [t for t in pipeline.topics() if t != pipeline.input_topic]
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
-        if pipeline_run.result is not None:
+        if graph_run.result is not None:
             return
-        if collector.matched_publishers("/diagnostics") >= 1 and all(
-                any(i.node_name == "arm_recorder" for i in collector.subscribers(t))
-                for t in outputs):
+        if monitor.publishers_matched() >= len(pipeline.entries) and all(
+                monitor.subscribed_by(t, RECORDER_NODE) for t in outputs):
             return
         time.sleep(0.05)
-    raise RunError(f"the pipeline did not come up within {timeout:g} s (recorder and IK "
+    raise RunError(f"the pipeline did not come up within {timeout:g} s (recorder and stage "
                    "subscriptions not discovered)")
 
 
 def run(input_path: str | Path, output: str | Path | None = None, *, rate: float = 1.0,
         preset: str = "collective_pilot", cockpit: str = "collective",
-        stall_timeout: float = 30.0, out=sys.stdout) -> RunSummary:
+        stall_timeout: float = 30.0, pipeline: Pipeline = PIPELINE,
+        out=sys.stdout) -> RunSummary:
     """Run the live graph; returns the summary (``problems`` empty when nothing was lost)."""
-    from arm_rostools.testing import Collector, collector_qos
-
     input_path = Path(input_path)
     src = read_collective(input_path)  # validates the input before any process starts
     n = len(src.messages)
@@ -141,29 +133,29 @@ def run(input_path: str | Path, output: str | Path | None = None, *, rate: float
     if output.exists():
         raise RunError(f"{output}: output already exists (choose another name or remove it)")
     output.parent.mkdir(parents=True, exist_ok=True)
-    span = (src.messages[-1][0].stamp_ns - src.messages[0][0].stamp_ns) * 1e-9 if n else 0.0
-    pipeline, player_graph = build_graphs(input_path, output, rate, preset, cockpit)
+    settings = run_settings(preset, cockpit)
+    graph, player_graph = build_graphs(input_path, output, rate, settings, pipeline)
+    stage_types = [e.stage_type for e in pipeline.entries]
+    last = stage_types[-1].diagnostic_name
     problems: list[str] = []
     with DomainLease() as lease:
-        print(f"arm run: ROS_DOMAIN_ID={lease.domain_id}: player -> arm_ik -> recorder, "
-              f"{n} samples at rate {rate:g}", file=out, flush=True)
-        collector = Collector(lease.domain_id)
+        print(f"arm run: ROS_DOMAIN_ID={lease.domain_id}: player -> "
+              f"{' -> '.join(pipeline.stage_names)} -> recorder, {n} samples at rate {rate:g}",
+              file=out, flush=True)
+        monitor = RunMonitor(lease.domain_id, [t.diagnostic_name for t in stage_types])
         graph_run = player_run = None
         try:
-            # Progress from the IK's diagnostics (a few per second), not from its 1 kHz output:
-            # a third subscriber to that would take a core's worth of rclpy callbacks.
-            collector.subscribe("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray",
-                                qos=collector_qos(1000))
             start = time.monotonic()
-            graph_run = pipeline.start(lease.domain_id)
-            _wait_until_ready(collector, graph_run)
+            graph_run = graph.start(lease.domain_id)
+            _wait_until_ready(monitor, pipeline, graph_run)
             player_run = player_graph.start(lease.domain_id)
-            last, last_change = -1, time.monotonic()
+            progress, last_change = -1, time.monotonic()
             first_output = None
             while True:
-                done, error = _ik_progress(collector)
-                if error:
-                    problems.append(f"arm_ik: {error}")
+                done = monitor.processed(last)
+                errors = monitor.errors()
+                if errors:
+                    problems += [f"{name.split(':')[0]}: {message}" for name, message in errors]
                     break
                 if done and first_output is None:
                     first_output = time.monotonic()
@@ -177,11 +169,11 @@ def run(input_path: str | Path, output: str | Path | None = None, *, rate: float
                 if player_code not in (None, 0):
                     problems.append(f"player exited with code {player_code}")
                     break
-                if done != last:
-                    last, last_change = done, time.monotonic()
+                if done != progress:
+                    progress, last_change = done, time.monotonic()
                 elif time.monotonic() - last_change > stall_timeout:
                     problems.append(f"no progress for {stall_timeout:g} s at {done}/{n} "
-                                    "samples solved by the IK")
+                                    f"samples processed by {pipeline.stage_names[-1]}")
                     break
                 time.sleep(0.05)
             end = time.monotonic()
@@ -195,7 +187,7 @@ def run(input_path: str | Path, output: str | Path | None = None, *, rate: float
             streaming = end - first_output if first_output is not None else float("nan")
         finally:
             results = [r.stop("run complete") for r in (player_run, graph_run) if r is not None]
-            collector.close()
+            monitor.close()
         for result in results:
             for name, code in result.exit_codes.items():
                 if code not in (0, None):
@@ -205,7 +197,9 @@ def run(input_path: str | Path, output: str | Path | None = None, *, rate: float
         counts = {t.name: t.count for t in BagReader(output).topics}
     else:
         problems.append(f"{output}: no finished bag (recorder did not close it)")
-    for topic in PER_SAMPLE:
+    per_sample = pipeline.per_sample_topics()
+    for topic in per_sample:
         if counts.get(topic, 0) != n:
             problems.append(f"{topic}: {counts.get(topic, 0)} of {n} samples recorded")
-    return RunSummary(output, lease.domain_id, n, counts, span, wall, streaming, problems)
+    return RunSummary(output, lease.domain_id, n, counts, src.duration_s, wall, streaming,
+                      pipeline.topics(), per_sample, problems)

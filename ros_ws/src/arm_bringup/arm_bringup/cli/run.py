@@ -10,7 +10,7 @@ DEFAULT_INPUT = Path("bags") / "liverpool_collective_sample.csv"
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(
-        "run", help="run the live graph (player -> IK -> recorder) and record every topic")
+        "run", help="run the live graph (player -> every stage -> recorder) and record every topic")
     p.add_argument("input", nargs="?", type=Path, default=DEFAULT_INPUT,
                    help=f"CSV log or bag (default: {DEFAULT_INPUT}, the synthetic sample)")
     p.add_argument("-o", "--output", type=Path, help="bag directory to record "
@@ -23,8 +23,8 @@ def register(subparsers) -> None:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from .errors import ArmBringupError
-    from .run import run
+    from ..errors import ArmBringupError
+    from ..live import run
 
     if not args.input.exists():
         raise ArmBringupError(f"{args.input}: no such file or bag")

@@ -25,7 +25,7 @@ def register(subparsers) -> None:
 
 
 def cmd_import_log(args: argparse.Namespace) -> int:
-    from .process import import_to_bag
+    from ..batch import import_to_bag
 
     out, count = import_to_bag(args.log, args.output, args.rate)
     print(f"wrote {out}: {count} samples on /inceptor/collective at {args.rate:g} Hz")
@@ -35,16 +35,14 @@ def cmd_import_log(args: argparse.Namespace) -> int:
 def cmd_process(args: argparse.Namespace) -> int:
     import time
 
-    from .process import process
+    from ..batch import process
 
     start = time.perf_counter()
     summary = process(args.input, args.output, args.preset, args.cockpit, args.rate)
     elapsed = time.perf_counter() - start
-    st = summary.stage_stats
     print(f"wrote {summary.output} in {elapsed:.1f} s")
     for topic, count in summary.counts.items():
         print(f"  {topic:<26} {count:>7} messages")
-    print(f"  IK: {st.solved}/{st.received} samples solved, {st.drops} missing, max residuals "
-          + ", ".join(f"{k.split('_')[0]} {v:.1e}" for k, v in st.worst.items())
-          + f", max Newton iterations {st.max_iterations}")
+    for stage in summary.stages:
+        print(f"  {stage.name}: {stage.summary()}")
     return 0

@@ -1,6 +1,7 @@
-"""The `arm` command-line tool.
+"""The `arm` command-line tool: one command over the pipeline's verbs (this package, one
+module per verb) and the generic tooling's (``arm_rostools.cli``).
 
-Every subcommand lives in a `cli_<topic>.py` module with a `register(subparsers)` function.
+Every verb module has a `register(subparsers)` function.
 Errors caused by bad input (model data, logs, bags, graphs) are exceptions of the projects'
 error types; they end as one line `arm: error: ...` on stderr and exit code 2, no traceback.
 """
@@ -14,10 +15,15 @@ from arm_model.errors import ArmModelError
 
 from arm_rostools.cli import bag as cli_bag
 from arm_rostools.cli import launch as cli_launch
+from arm_rostools.cli import node as cli_node
 from arm_rostools.cli import play as cli_play
+from arm_rostools.cli import record as cli_record
 from arm_rostools.cli import topic as cli_topic
 
-from . import cli_model, cli_process, cli_run, cli_study
+from . import model as cli_model
+from . import process as cli_process
+from . import run as cli_run
+from . import study as cli_study
 
 #: Exit code for bad input (as argparse uses for bad arguments).
 EXIT_BAD_INPUT = 2
@@ -31,13 +37,12 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _input_errors() -> tuple[type[BaseException], ...]:
-    from arm_ik.errors import IKError
-
     from arm_rostools.errors import RosToolsError
 
-    from .errors import ArmBringupError
+    from ..errors import ArmBringupError
+    from ..stages import PIPELINE
 
-    return (ArmModelError, ArmBringupError, RosToolsError, IKError)
+    return (ArmModelError, ArmBringupError, RosToolsError, *PIPELINE.error_types())
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -47,11 +52,13 @@ def build_parser() -> argparse.ArgumentParser:
     cli_model.register(sub)
     cli_study.register(sub)
     cli_process.register(sub)
+    cli_record.register(sub)
     cli_bag.register(sub)
     cli_play.register(sub)
     cli_run.register(sub)
     cli_launch.register(sub)
     cli_topic.register(sub)
+    cli_node.register(sub)
     return parser
 
 
@@ -69,6 +76,3 @@ def main(argv: list[str] | None = None) -> int:
         # Output piped into e.g. `head`: not an error of ours.
         return 0
 
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -33,7 +33,7 @@ def register(subparsers) -> None:
 def cmd_max_moments(args: argparse.Namespace) -> int:
     from arm_dynamics.max_moments import format_summary, run_study
 
-    from .reports.max_moments_plot import plot_study, write_results
+    from ..reports.max_moments_plot import plot_study, write_results
 
     model = ArmModel.preset(args.preset, args.side)  # bad preset/side raise before any output
     study = run_study(model)

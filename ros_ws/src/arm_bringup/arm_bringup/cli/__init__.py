@@ -1,0 +1,1 @@
+"""The `arm` command (:mod:`.main`) and the pipeline's verbs, one module each."""

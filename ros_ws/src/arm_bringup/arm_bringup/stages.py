@@ -1,0 +1,143 @@
+"""The pipeline: the ordered stages, the one description everything else is derived from.
+
+Each :class:`StageEntry` names a stage class (an :class:`arm_pipeline.stage.SampleStage`:
+its input topic, output topics, parameters and error types are class attributes) and how its
+node is started. From :data:`PIPELINE` follow:
+
+- the batch path (:mod:`arm_bringup.batch`): the stage objects fed in order, outputs routed to
+  the stages that consume them;
+- the live graph (:mod:`arm_bringup.live`): one node process per entry, the recorder's topic
+  list, the per-sample completeness check of the recorded bag, progress and supervision;
+- the CLI's error types (:meth:`Pipeline.error_types`).
+
+Adding a stage is its package plus one entry here (``docs/architecture.md``, "Adding a stage").
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+from arm_pipeline import topics
+from arm_pipeline.errors import PipelineError
+from arm_pipeline.stage import SampleStage
+
+from .errors import ArmBringupError
+
+
+class PipelineDescriptionError(ArmBringupError):
+    """The stage description is inconsistent (a stage whose input nobody produces, ...)."""
+
+
+@dataclass(frozen=True)
+class StageEntry:
+    """One stage of the pipeline.
+
+    Attributes:
+        stage: ``"package.module:StageClass"`` of the stage.
+        node: How its node process starts, as :class:`arm_rostools.launcher.NodeSpec` fields
+            (``{"module": "arm_ik.node"}``; default: the generic ``arm_pipeline.node`` runner
+            with the stage path).
+        parameters: Fixed parameter values of this entry (run settings override them).
+    """
+
+    stage: str
+    node: Mapping[str, Any] = field(default_factory=dict)
+    parameters: Mapping[str, Any] = field(default_factory=dict)
+
+    @property
+    def stage_type(self) -> type[SampleStage]:
+        module, _, name = self.stage.partition(":")
+        return getattr(importlib.import_module(module), name)
+
+    @property
+    def name(self) -> str:
+        return self.stage_type.name
+
+    def node_launch(self) -> dict[str, Any]:
+        """NodeSpec keyword arguments that start this stage's node."""
+        if self.node:
+            return dict(self.node)
+        return {"module": "arm_pipeline.node", "args": [self.stage]}
+
+    def parameters_for(self, settings: Mapping[str, Any]) -> dict[str, Any]:
+        """This stage's parameters: its fixed ones, then the run settings its ``Config`` has
+        (a setting a stage does not know is not passed to it)."""
+        known = {f.name for f in dataclasses.fields(self.stage_type.Config)}
+        out = dict(self.parameters)
+        out.update({k: v for k, v in settings.items() if k in known})
+        return out
+
+    def build(self, settings: Mapping[str, Any]) -> SampleStage:
+        """The stage object of the batch path, with the parameters its node would get."""
+        return self.stage_type.from_parameters(**self.parameters_for(settings))
+
+
+@dataclass(frozen=True)
+class Pipeline:
+    """The ordered stages after the input topic (``/inceptor/collective``)."""
+
+    entries: tuple[StageEntry, ...]
+    input_topic: str = topics.COLLECTIVE
+
+    def __post_init__(self) -> None:
+        produced = {self.input_topic}
+        for entry in self.entries:
+            st = entry.stage_type
+            if st.input_topic not in produced:
+                raise PipelineDescriptionError(
+                    f"stage '{st.name}' reads {st.input_topic}, which no earlier stage produces")
+            produced.update(st.output_topics)
+        names = [e.name for e in self.entries]
+        if len(set(names)) != len(names):
+            raise PipelineDescriptionError(f"stage names are not unique: {names}")
+
+    def extended(self, *entries: StageEntry) -> "Pipeline":
+        """This pipeline with ``entries`` appended."""
+        return Pipeline(self.entries + tuple(entries), self.input_topic)
+
+    @property
+    def stage_names(self) -> list[str]:
+        return [e.name for e in self.entries]
+
+    def topics(self) -> list[str]:
+        """Every topic of a run in order of appearance: what the recorder records."""
+        out = [self.input_topic]
+        for entry in self.entries:
+            out += [t for t in (*entry.stage_type.output_topics, topics.DIAGNOSTICS)
+                    if t not in out]
+        return out
+
+    def per_sample_topics(self) -> list[str]:
+        """Topics with one message per input sample: a run that lost one has failed."""
+        return [t for t in self.topics() if topics.contract(t).per_sample]
+
+    def type_name(self, topic: str) -> str:
+        return topics.contract(topic).type_name
+
+    def build(self, settings: Mapping[str, Any]) -> list[SampleStage]:
+        return [entry.build(settings) for entry in self.entries]
+
+    def error_types(self) -> tuple[type[BaseException], ...]:
+        """Exception types a stage raises for bad input or an unsolvable sample."""
+        types: list[type[BaseException]] = [PipelineError]
+        for entry in self.entries:
+            types += [t for t in entry.stage_type.errors if t not in types]
+        return tuple(types)
+
+
+PIPELINE = Pipeline((
+    StageEntry("arm_ik.stage:IKStage", node={"module": "arm_ik.node"}),
+))
+
+
+def settings(preset: str = "collective_pilot", cockpit: str = "collective",
+             **extra: Any) -> dict[str, Any]:
+    """The run settings the CLI passes to every stage that has them."""
+    return {"preset": preset, "cockpit": cockpit, **extra}
+
+
+__all__ = ["PIPELINE", "Pipeline", "PipelineDescriptionError", "StageEntry", "settings"]

@@ -1,0 +1,176 @@
+"""The one node base every pipeline stage runs in (rclpy).
+
+:class:`StageNode` owns all the plumbing, so a stage's node module is its ``main``:
+
+- the stage's ``Config`` fields declared as ROS parameters (same names, types, defaults), plus
+  ``queue_depth`` (KEEP_LAST depth of the input and every output, :mod:`arm_pipeline.qos`);
+- a raw (serialized) subscription to the input topic, drained per executor wake-up
+  (:func:`arm_rostools.drain.drain`), and raw publishing of the bytes the stage returns: the
+  node never converts a message itself, so it publishes exactly what the batch path writes;
+- progress: the stage's diagnostics on a wall-clock timer whenever samples were processed
+  since the last report, so a supervisor follows a run without subscribing to 1 kHz outputs;
+- the failure latch: the first sample the stage cannot process publishes diagnostics ERROR,
+  stops processing and makes :func:`run_stage_node` return :data:`EXIT_SAMPLE_FAILED`;
+- exit codes (0 done, 1 sample failed, 2 bad parameters: one line, no traceback) and a clean
+  shutdown that waits until subscribers acknowledged what was published.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import sys
+from typing import Any
+
+from rclpy.node import Node
+
+from arm_rostools.drain import drain
+from arm_rostools.msgtypes import message_class
+
+from . import qos
+from .errors import PipelineError
+from .stage import SampleStage
+from .topics import DIAGNOSTICS, contract
+
+EXIT_OK = 0
+EXIT_SAMPLE_FAILED = 1
+EXIT_BAD_PARAMETERS = 2
+
+
+class StageNode(Node):
+    """A :class:`SampleStage` as a ROS node (see the module docstring).
+
+    Args:
+        stage_type: The stage class; it is built from the declared parameters.
+        node_name: Defaults to ``stage_type.name``.
+        context: rclpy context (default: the global one).
+    """
+
+    #: Messages taken per executor wake-up: rclpy's per-message executor round trip (about
+    #: 0.4 ms) would otherwise cost more than a compiled stage's own work per sample.
+    DRAIN_BATCH = 256
+    #: Wall-time period of the progress report on /diagnostics [s].
+    PROGRESS_PERIOD = 0.25
+
+    def __init__(self, stage_type: type[SampleStage], node_name: str | None = None, *,
+                 context=None) -> None:
+        super().__init__(node_name or stage_type.name, context=context)
+        values = {f.name: self.declare_parameter(f.name, f.default).value
+                  for f in dataclasses.fields(stage_type.Config)}
+        depth = int(self.declare_parameter("queue_depth", qos.PIPELINE_DEPTH).value)
+        self.stage = stage_type.from_parameters(**values)
+        self._sample_errors = stage_type.sample_errors()
+        profile = qos.rclpy_profile(depth)
+        self.pubs = {topic: self.create_publisher(message_class(contract(topic).type_name),
+                                                  topic, profile)
+                     for topic in dict.fromkeys((*stage_type.output_topics, DIAGNOSTICS))}
+        self.sent = dict.fromkeys(self.pubs, 0)
+        self.failed: BaseException | None = None
+        self._reported = 0
+        self.create_timer(self.PROGRESS_PERIOD, self._report_progress)
+        input_type = message_class(contract(stage_type.input_topic).type_name)
+        self.sub = self.create_subscription(input_type, stage_type.input_topic, self._on_input,
+                                            profile, raw=True)
+        self.get_logger().info(f"{stage_type.name} ready: {self.stage.hardware_id}, "
+                               f"queue depth {depth}")
+
+    def _on_input(self, data: bytes) -> None:
+        """Process the message, then the ones already queued behind it (in order)."""
+        self._process(data)
+        if self.failed is None:
+            drain(self.sub, self._process, raw=True, limit=self.DRAIN_BATCH - 1)
+
+    def _process(self, data: bytes) -> None:
+        if self.failed is not None:
+            return
+        try:
+            outputs = self.stage.process(data)
+        except self._sample_errors as exc:
+            self.failed = exc
+            self._publish(DIAGNOSTICS, self.stage.error_report(exc))
+            self.get_logger().error(f"sample at {self.stage.last_stamp_ns or 0:d} ns: {exc}")
+            return
+        for topic, payload in outputs:
+            self._publish(topic, payload)
+
+    def _publish(self, topic: str, payload: bytes) -> None:
+        self.pubs[topic].publish(payload)
+        self.sent[topic] += 1
+
+    def _report_progress(self) -> None:
+        processed = self.stage.stats.processed
+        if self.failed is None and processed != self._reported:
+            self._reported = processed
+            self._publish(DIAGNOSTICS, self.stage.report())
+
+    def wait_for_acknowledgements(self, timeout_s: float = 2.0) -> None:
+        """Until every reliable subscriber acknowledged what this node published."""
+        from rclpy.duration import Duration
+
+        for pub in self.pubs.values():
+            pub.wait_for_all_acked(Duration(seconds=timeout_s))
+
+    def summary(self) -> str:
+        return (f"{self.stage.summary()}; sent "
+                + ", ".join(f"{t} {n}" for t, n in self.sent.items()))
+
+
+def run_stage_node(stage_type: type[SampleStage], args: list[str] | None = None,
+                   config_errors: tuple[type[BaseException], ...] = ()) -> int:
+    """``main`` of a stage's node: init, spin until a sample fails or shutdown, clean up.
+
+    ``config_errors``: exception types (besides PipelineError) the stage's construction raises
+    for bad parameters; they end as one line ``<name>: error: ...`` and exit code 2.
+    """
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+
+    rclpy.init(args=args)
+    node: StageNode | None = None
+    status = EXIT_OK
+    try:
+        try:
+            node = StageNode(stage_type)
+        except (PipelineError, *config_errors) as exc:
+            print(f"{stage_type.name}: error: {exc}", file=sys.stderr)
+            return EXIT_BAD_PARAMETERS
+        while rclpy.ok() and node.failed is None:
+            rclpy.spin_once(node, timeout_sec=0.1)
+        if node.failed is not None:
+            status = EXIT_SAMPLE_FAILED
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            if node.context.ok():  # after SIGINT the context is already shut down
+                node.wait_for_acknowledgements()
+            print(f"{stage_type.name}: {node.summary()}", flush=True)
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return status
+
+
+def _load(path: str) -> Any:
+    import importlib
+
+    module, _, attr = path.partition(":")
+    return getattr(importlib.import_module(module), attr)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m arm_pipeline.node pkg.module:StageClass [--ros-args ...]``: any stage as a
+    node, without a node module of its own (a stage under test, a plug-in)."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv or argv[0].startswith("-"):
+        print("usage: python -m arm_pipeline.node pkg.module:StageClass [--ros-args ...]",
+              file=sys.stderr)
+        return EXIT_BAD_PARAMETERS
+    try:
+        stage_type = _load(argv[0])
+    except (ImportError, AttributeError, ValueError) as exc:
+        print(f"arm_pipeline.node: error: cannot load stage '{argv[0]}': {exc}", file=sys.stderr)
+        return EXIT_BAD_PARAMETERS
+    return run_stage_node(stage_type, [sys.argv[0], *argv[1:]])
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,213 @@
+"""The stage protocol: one input sample's bytes in, the stage's messages' bytes out (no rclpy).
+
+A stage is an object with a fixed input topic and output topics. The live node
+(:mod:`arm_pipeline.node`) and the batch path (``arm process``) hand it the same serialized
+input messages in the same order and write what it returns, so a live bag and a batch bag hold
+the same bytes. :class:`SampleStage` is the base every stage derives from; it owns what every
+stage does the same way:
+
+- decode the input with the topic's codec (:meth:`SampleStage.decode`), then
+  :meth:`SampleStage.compute`, then canonical serialization of the outputs;
+- the counters (:class:`StageStats`) and the drop count from the stamps (:class:`DropCounter`);
+- periodic diagnostics in sample time and the progress/summary values;
+- the error report of a sample it cannot process.
+
+A stage's parameters are a dataclass (``Config``, derived from :class:`StageConfig`) whose
+fields become the node's ROS parameters, with the same names, types and defaults.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from abc import ABC, abstractmethod
+from collections.abc import Mapping
+from typing import Any, ClassVar
+
+from arm_rostools import cdr
+
+from . import diagnostics as diag
+from .errors import MessageContractError, PipelineError, SampleTimeError, StageConfigError
+from .topics import DIAGNOSTICS, contract
+
+#: What :meth:`SampleStage.process` returns: ``(topic, serialized message)`` pairs, in order.
+Outputs = list[tuple[str, bytes]]
+
+
+@dataclasses.dataclass(frozen=True)
+class StageConfig:
+    """Parameters every stage has.
+
+    Attributes:
+        sample_rate: Input sample rate [Hz] the drop count compares stamps against (0: the
+            period between the first two samples).
+        diagnostics_period: Sample-time period of the periodic diagnostics [s].
+    """
+
+    sample_rate: float = 0.0
+    diagnostics_period: float = 1.0
+
+
+def config_from_parameters(config_type: type, values: Mapping[str, Any]):
+    """A ``config_type`` instance from name/value pairs (unknown names and wrong types are a
+    :class:`StageConfigError`); missing names keep their defaults."""
+    fields = {f.name: f for f in dataclasses.fields(config_type)}
+    unknown = sorted(set(values) - set(fields))
+    if unknown:
+        raise StageConfigError(f"unknown parameter(s) {', '.join(unknown)} "
+                               f"(known: {', '.join(fields)})")
+    kwargs = {}
+    for name, value in values.items():
+        default = fields[name].default
+        kind = type(default)
+        if kind is float and isinstance(value, int) and not isinstance(value, bool):
+            value = float(value)
+        if not isinstance(value, kind) or (kind is not bool and isinstance(value, bool)):
+            raise StageConfigError(f"parameter '{name}': {value!r} is not a {kind.__name__}")
+        kwargs[name] = value
+    return config_type(**kwargs)
+
+
+@dataclasses.dataclass
+class StageStats:
+    """Counters since the start: samples received, processed, and missing from the input."""
+
+    received: int = 0
+    processed: int = 0
+    drops: int = 0
+
+
+class DropCounter:
+    """Counts samples missing from a stream of stamps and rejects non-increasing time.
+
+    Args:
+        sample_rate: Expected rate [Hz]; 0 takes the period between the first two stamps.
+    """
+
+    def __init__(self, sample_rate: float = 0.0) -> None:
+        self._period_ns: int | None = int(round(1e9 / sample_rate)) if sample_rate > 0 else None
+        self.last_ns: int | None = None
+        self.drops = 0
+
+    def observe(self, stamp_ns: int) -> None:
+        """Account for one stamp [ns]; raises SampleTimeError if time does not increase."""
+        if self.last_ns is not None:
+            gap = stamp_ns - self.last_ns
+            if gap <= 0:
+                raise SampleTimeError(f"sample time not increasing at {stamp_ns * 1e-9:.6f} s")
+            if self._period_ns is None:
+                self._period_ns = gap
+            elif gap > 1.5 * self._period_ns:
+                self.drops += int(round(gap / self._period_ns)) - 1
+        self.last_ns = stamp_ns
+
+
+class SampleStage(ABC):
+    """Base of every pipeline stage: decode -> compute -> encode, with counters and reports.
+
+    Subclasses set the class attributes and implement :meth:`decode` and :meth:`compute`;
+    they may extend :meth:`values` and :meth:`status` for their diagnostics.
+
+    Class attributes:
+        name: Node name (also the prefix of log lines), e.g. ``"arm_ik"``.
+        diagnostic_name: ``DiagnosticStatus.name`` of its reports.
+        input_topic: The one topic it consumes.
+        output_topics: The topics it may publish (each a pipeline contract).
+        Config: Its parameter dataclass (a :class:`StageConfig`).
+        errors: Exception types meaning "this sample cannot be processed" besides
+            :class:`~arm_pipeline.errors.PipelineError` (e.g. model errors).
+    """
+
+    name: ClassVar[str]
+    diagnostic_name: ClassVar[str]
+    input_topic: ClassVar[str]
+    output_topics: ClassVar[tuple[str, ...]]
+    Config: ClassVar[type] = StageConfig
+    errors: ClassVar[tuple[type[BaseException], ...]] = ()
+
+    def __init__(self, config: StageConfig) -> None:
+        for topic in (self.input_topic, *self.output_topics):
+            contract(topic)  # every topic a stage touches has a contract
+        self.config = config
+        self.stats = StageStats()
+        self.hardware_id = self.name
+        self._drops = DropCounter(config.sample_rate)
+        self._diagnostics_period_ns = int(round(config.diagnostics_period * 1e9))
+        self._next_diagnostics: int | None = None
+        self._current_ns = 0
+
+    @classmethod
+    def from_parameters(cls, **values: Any) -> "SampleStage":
+        """The stage built from parameter values (names and types of ``Config``)."""
+        return cls(config_from_parameters(cls.Config, values))
+
+    @classmethod
+    def sample_errors(cls) -> tuple[type[BaseException], ...]:
+        """Everything :meth:`process` raises for a sample it cannot process."""
+        return (PipelineError, *cls.errors)
+
+    # -- the per-sample path -----------------------------------------------------------------
+    @abstractmethod
+    def decode(self, data: bytes) -> tuple[int, Any]:
+        """``(stamp_ns, sample)`` of one serialized input message (raise
+        MessageContractError for one that breaks the input topic's contract)."""
+
+    @abstractmethod
+    def compute(self, stamp_ns: int, sample: Any) -> list[tuple[str, Any]]:
+        """The ``(topic, message)`` outputs of one sample, in publishing order."""
+
+    def process(self, data: bytes) -> Outputs:
+        """Decode, compute and serialize one input message; periodic diagnostics appended.
+
+        Raises:
+            One of :meth:`sample_errors`: nothing of that sample is returned;
+            :meth:`error_report` gives the diagnostics to publish.
+        """
+        self.stats.received += 1
+        stamp_ns, sample = self.decode(data)
+        self._current_ns = stamp_ns
+        self._drops.observe(stamp_ns)
+        self.stats.drops = self._drops.drops
+        outputs = [(topic, cdr.serialize(msg)) for topic, msg in self.compute(stamp_ns, sample)]
+        self.stats.processed += 1
+        if self._next_diagnostics is None or stamp_ns >= self._next_diagnostics:
+            outputs.append((DIAGNOSTICS, self.report()))
+            self._next_diagnostics = stamp_ns + self._diagnostics_period_ns
+        return outputs
+
+    # -- reports -----------------------------------------------------------------------------
+    @property
+    def last_stamp_ns(self) -> int | None:
+        """Stamp of the last sample that reached :meth:`compute` (None before the first)."""
+        return self._drops.last_ns
+
+    def values(self) -> dict[str, object]:
+        """Key/value pairs of the diagnostics (extend with the stage's own)."""
+        return {"samples_received": self.stats.received, "samples_processed": self.stats.processed,
+                "samples_dropped": self.stats.drops}
+
+    def status(self) -> tuple[str, str]:
+        """``(level, message)`` of a periodic report."""
+        if self.stats.drops:
+            return "WARN", f"{self.stats.drops} input samples missing"
+        return "OK", "running"
+
+    def report(self) -> bytes:
+        """Serialized diagnostics at the last sample's time."""
+        level, message = self.status()
+        return cdr.serialize(diag.diagnostics(self.last_stamp_ns or 0, self.diagnostic_name,
+                                              self.hardware_id, level, message, self.values()))
+
+    def error_report(self, error: BaseException) -> bytes:
+        """Serialized diagnostics ERROR naming ``error``, at the failed sample's time."""
+        return cdr.serialize(diag.diagnostics(self._current_ns, self.diagnostic_name,
+                                              self.hardware_id, "ERROR", str(error),
+                                              self.values()))
+
+    def summary(self) -> str:
+        """One line for the end of a run."""
+        s = self.stats
+        return f"received {s.received}, processed {s.processed}, dropped {s.drops}"
+
+
+__all__ = ["DropCounter", "MessageContractError", "Outputs", "SampleStage", "StageConfig",
+           "StageStats", "config_from_parameters"]
