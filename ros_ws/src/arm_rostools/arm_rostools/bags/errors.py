@@ -44,3 +44,8 @@ class UnknownTopicError(BagError):
 
 class BagExistsError(BagError):
     """The output directory of a new bag already exists and is not empty."""
+
+
+class BagDecodeError(BagCorruptError):
+    """A message cannot be decoded: no usable definition (neither in the bag nor installed
+    here), or its bytes do not fit the definition."""

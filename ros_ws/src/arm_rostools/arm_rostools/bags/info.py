@@ -1,9 +1,13 @@
-"""``ros2 bag info``-style text (rosbag2_py's format_bag_meta_data, Jazzy)."""
+"""``ros2 bag info``-style text (rosbag2_py's format_bag_meta_data, Jazzy): service-event
+topics (``*/_service_event``, ``pkg/srv/Name_Event``) are listed as services, not topics, and
+their events are not counted in ``Messages``."""
 
 from __future__ import annotations
 
 import time
 from typing import TYPE_CHECKING
+
+from .decode import is_service_event, service_type, SERVICE_EVENT_TOPIC_SUFFIX
 
 if TYPE_CHECKING:
     from .reader import BagReader
@@ -44,14 +48,24 @@ def format_info(bag: "BagReader") -> str:
         "Duration:          " + format_seconds(duration) + "s",
         "Start:             " + format_time_point(start),
         "End:               " + format_time_point(start + duration),
-        "Messages:          " + str(bag.message_count),
     ]
+    services = [t for t in bag.topics if is_service_event(t.name, t.type)]
+    topics = [t for t in bag.topics if not is_service_event(t.name, t.type)]
+    lines.append("Messages:          " + str(bag.message_count - sum(t.count for t in services)))
     topic_lines = [f"Topic: {t.name} | Type: {t.type} | Count: {t.count} | "
-                   f"Serialization Format: {t.serialization_format}" for t in bag.topics]
+                   f"Serialization Format: {t.serialization_format}" for t in topics]
     if topic_lines:
         lines.append("Topic information: " + topic_lines[0])
         lines += [INDENT + line for line in topic_lines[1:]]
     else:
         lines.append("Topic information: ")
-    lines += ["Service:           0", "Service information: "]
+    service_lines = [f"Service: {t.name[:-len(SERVICE_EVENT_TOPIC_SUFFIX)]} | "
+                     f"Type: {service_type(t.type)} | Event Count: {t.count} | "
+                     f"Serialization Format: {t.serialization_format}" for t in services]
+    lines.append(f"Service:           {len(services)}")
+    if service_lines:
+        lines.append("Service information: " + service_lines[0])
+        lines += [INDENT + "  " + line for line in service_lines[1:]]
+    else:
+        lines.append("Service information: ")
     return "\n".join(lines) + "\n"

@@ -1,8 +1,11 @@
-"""rosbag2 bag metadata (version 9): the ``metadata.yaml`` file and the MCAP ``rosbag2`` record.
+"""rosbag2 bag metadata: the ``metadata.yaml`` file and the MCAP ``rosbag2`` record.
 
-Field order and formatting follow ``YAML::convert<rosbag2_storage::BagMetadata>::encode`` as
-emitted by yaml-cpp; the MCAP metadata record ``rosbag2`` holds the same map (without the
-``rosbag2_bagfile_information`` root) under the key ``serialized_metadata``.
+We write version 9 (Jazzy). Field order and formatting follow
+``YAML::convert<rosbag2_storage::BagMetadata>::encode`` as emitted by yaml-cpp; the MCAP
+metadata record ``rosbag2`` holds the same map (without the ``rosbag2_bagfile_information``
+root) under the key ``serialized_metadata`` (Humble and Iron wrote only ``ROS_DISTRO`` in that
+record). We read versions 1-9, each with the fields its version wrote, because users replay
+and inspect recordings of older distributions; :func:`review` says what each lacks.
 """
 
 from __future__ import annotations
@@ -113,8 +116,86 @@ def write(bag_dir: str | os.PathLike, meta: dict[str, Any]) -> Path:
     return target
 
 
-def parse(text: str, source: str | os.PathLike, *, root: bool = True) -> dict[str, Any]:
-    """Parse and check metadata YAML (any version 1-9); raises BagCorruptError."""
+#: Fields by the metadata version that introduced them (rosbag2_storage yaml.hpp /
+#: metadata_io.cpp ``convert<BagMetadata>::decode``: read only ``if (version >= N)``).
+BAG_FIELDS = {"compression_format": 3, "compression_mode": 3, "files": 5, "custom_data": 6,
+              "ros_distro": 8}
+TOPIC_FIELDS = {"offered_qos_profiles": 4, "type_description_hash": 7}
+#: The rosbag2 release that first wrote each metadata version (bag_metadata.hpp history).
+RELEASES = {4: "Foxy", 5: "Humble", 6: "rosbag2 0.17", 7: "Iron", 8: "rosbag2 0.24", 9: "Jazzy"}
+
+
+def since(version: int) -> str:
+    release = RELEASES.get(version)
+    return f"version {version}" + (f", {release}" if release else "")
+
+
+class Metadata(dict):
+    """The parsed BagMetadata map (normalized: QoS as v9 profile dicts, absent older fields
+    filled with their empty values) plus what :func:`review` found in the stored text:
+    ``notes`` (fields the declared version did not write yet) and ``problems`` (what a
+    rosbag2 of that version would not have written or could not read)."""
+
+    notes: list[str]
+    problems: list[str]
+
+    @property
+    def version(self) -> int:
+        return int(self["version"])
+
+
+def review(data: dict[str, Any], where: str = METADATA_FILE) -> tuple[list[str], list[str]]:
+    """(notes, problems) of a raw BagMetadata map against the layout of its own version."""
+    notes: list[str] = []
+    problems: list[str] = []
+    version = int(data["version"])
+    for name, first in BAG_FIELDS.items():
+        if name in data:
+            continue
+        if version < first:
+            notes.append(f"{where} version {version} has no '{name}' (rosbag2 writes it "
+                         f"since {since(first)})")
+        else:
+            problems.append(f"{where} version {version} lacks '{name}' (written since "
+                            f"{since(first)})")
+    topics = [item["topic_metadata"] for item in data.get("topics_with_message_count") or []]
+    for name, first in TOPIC_FIELDS.items():
+        lacking = [str(tm["name"]) for tm in topics if name not in tm]
+        if not lacking:
+            continue
+        text = f"'{name}' for {len(lacking)} topic(s): {', '.join(lacking)}"
+        if version < first:
+            notes.append(f"{where} version {version} has no {text} (rosbag2 writes it since "
+                         f"{since(first)})")
+        else:
+            problems.append(f"{where} version {version} lacks {text} (written since "
+                            f"{since(first)})")
+    forms: dict[str, list[str]] = {}
+    for tm in topics:
+        if "offered_qos_profiles" in tm:
+            value = tm["offered_qos_profiles"]
+            form = "text" if isinstance(value, str) else "list"
+            if form == "text" and qos_mod.stored_form(value) == "none":
+                form = "empty"
+            forms.setdefault(form, []).append(str(tm["name"]))
+    if version >= 9 and forms.get("text"):
+        problems.append(f"{where} version {version} stores offered_qos_profiles as text (the "
+                        f"form before version 9) for: {', '.join(forms['text'])}")
+    if version < 9 and forms.get("list"):
+        problems.append(f"{where} version {version} stores offered_qos_profiles as a list "
+                        f"(the version 9 form) for: {', '.join(forms['list'])}")
+    if version < 9 and forms.get("text"):
+        notes.append(f"{where} version {version}: offered_qos_profiles are YAML text with "
+                     f"integer policies (the form before {since(9)})")
+    if forms.get("empty"):
+        notes.append(f"{where}: no offered QoS recorded for {len(forms['empty'])} topic(s) "
+                     f"({', '.join(forms['empty'])}); replay offers rosbag2's default")
+    return notes, problems
+
+
+def parse(text: str, source: str | os.PathLike, *, root: bool = True) -> Metadata:
+    """Parse and check metadata YAML of any version 1-9 (each with the fields its version
+    wrote, see :data:`BAG_FIELDS`); raises BagCorruptError if it cannot be used at all."""
     import yaml
     try:
         data = yaml.safe_load(text)
@@ -130,8 +211,8 @@ def parse(text: str, source: str | os.PathLike, *, root: bool = True) -> dict[st
         raise BagCorruptError(source, "metadata is not a map")
     try:
         version = int(data["version"])
-        if version > VERSION:
-            raise BagCorruptError(source, f"metadata version {version} is newer than {VERSION}")
+        if not 1 <= version <= VERSION:
+            raise BagCorruptError(source, f"metadata version {version} is not one of 1-{VERSION}")
         if data["storage_identifier"] != "mcap":
             raise BagCorruptError(source, f"storage '{data['storage_identifier']}' is not mcap")
         int(data["message_count"])
@@ -140,20 +221,31 @@ def parse(text: str, source: str | os.PathLike, *, root: bool = True) -> dict[st
         if not isinstance(data["relative_file_paths"], list) or not data["relative_file_paths"]:
             raise BagCorruptError(source, "metadata lists no files")
         topics = data["topics_with_message_count"] or []
+        if not isinstance(topics, list):
+            raise BagCorruptError(source, "topics_with_message_count is not a list")
+        data["topics_with_message_count"] = topics
+        notes, problems = review(data, Path(str(source)).name)
         for item in topics:
             tm = item["topic_metadata"]
             str(tm["name"]), str(tm["type"])
             int(item["message_count"])
             tm["offered_qos_profiles"] = qos_mod.parse_profiles(tm.get("offered_qos_profiles"))
-        data["topics_with_message_count"] = topics
+            tm["type_description_hash"] = str(tm.get("type_description_hash") or "")
+            tm.setdefault("serialization_format", "cdr")
+        for name in ("compression_format", "compression_mode", "ros_distro"):
+            data[name] = str(data.get(name) or "")
+        data["files"] = list(data.get("files") or [])
+        data["custom_data"] = dict(data.get("custom_data") or {})
     except BagCorruptError:
         raise
-    except (KeyError, TypeError, ValueError) as exc:
+    except (KeyError, TypeError, ValueError, AttributeError) as exc:
         raise BagCorruptError(source, f"metadata field missing or invalid: {exc}") from None
-    return data
+    out = Metadata(data)
+    out.notes, out.problems = notes, problems
+    return out
 
 
-def load(bag_dir: str | os.PathLike) -> dict[str, Any]:
+def load(bag_dir: str | os.PathLike) -> Metadata:
     path = Path(bag_dir) / METADATA_FILE
     if not path.is_file():
         raise BagMissingError(path, "no metadata.yaml (if the recorder was killed, run "

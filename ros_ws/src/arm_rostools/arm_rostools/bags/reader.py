@@ -1,4 +1,6 @@
-"""BagReader: read a rosbag2 MCAP bag directory (with metadata.yaml) or a bare .mcap file."""
+"""BagReader: read a rosbag2 MCAP bag directory (with metadata.yaml) or a bare .mcap file, as
+written by our BagWriter or by rosbag2 of Humble, Iron or Jazzy (metadata versions 4-9, split
+bags, service-event topics, types not installed here: :meth:`BagReader.decode`)."""
 
 from __future__ import annotations
 
@@ -11,8 +13,9 @@ from typing import Any, Iterable, Iterator, NamedTuple
 
 from . import metadata as meta_mod
 from . import qos as qos_mod
-from .errors import (BagCorruptError, BagError, BagMissingError, BagTruncatedError,
-                     UnknownTopicError)
+from . import decode as decode_mod
+from .errors import (BagCorruptError, BagDecodeError, BagError, BagMissingError,
+                     BagTruncatedError, UnknownTopicError)
 from .mcap_io import footer_ok
 
 
@@ -45,6 +48,10 @@ class _File:
     summary: Any
     header: Any
     rosbag2_metadata: dict[str, Any] | None
+    #: ``ROS_DISTRO`` of the ``rosbag2`` metadata record (what Humble and Iron wrote there)
+    ros_distro: str = ""
+    #: whether any ``rosbag2`` record has ``serialized_metadata`` (rosbag2 writes it since 0.24)
+    has_serialized_metadata: bool = False
 
 
 def _open_mcap(path: Path, bag: Path) -> _File:
@@ -70,18 +77,37 @@ def _open_mcap(path: Path, bag: Path) -> _File:
             if summary is None or summary.statistics is None:
                 raise BagCorruptError(path, "MCAP file has no summary/statistics; run "
                                             f"`arm bag reindex {bag}`")
-            rosbag2 = None
+            serialized, distro = None, ""
             for record in reader.iter_metadata():
-                if record.name == "rosbag2" and "serialized_metadata" in record.metadata:
-                    rosbag2 = meta_mod.parse(record.metadata["serialized_metadata"],
-                                             f"{path} (rosbag2 metadata record)", root=False)
+                # rosbag2 >= 0.24 writes one record at open and one at close: the last wins
+                if record.name == "rosbag2":
+                    serialized = record.metadata.get("serialized_metadata", serialized)
+                    distro = record.metadata.get("ROS_DISTRO", distro)
+            rosbag2 = None
+            if serialized:
+                rosbag2 = meta_mod.parse(serialized, f"{path} (rosbag2 metadata record)",
+                                         root=False)
     except BagError:
         raise
     except (McapError, struct.error, ValueError, EOFError, UnicodeDecodeError) as exc:
         raise BagCorruptError(path, f"unreadable MCAP file: {type(exc).__name__}: {exc}") from None
     if header.profile != "ros2":
         raise BagCorruptError(path, f"MCAP profile is '{header.profile}', not 'ros2'")
-    return _File(path, summary, header, rosbag2)
+    return _File(path, summary, header, rosbag2, str(distro or ""), serialized is not None)
+
+
+def _file_paths(bag: Path, meta: dict[str, Any]) -> list[Path]:
+    """The bag's files as rosbag2_cpp ``resolve_relative_paths`` resolves them: relative to the
+    bag directory, or (version < 4) to its parent, the paths then starting with the bag's
+    folder name. A bag folder renamed since falls back to the bare file name."""
+    base = bag.parent if meta.version < 4 else bag
+    out = []
+    for entry in meta["relative_file_paths"]:
+        candidate = Path(entry) if Path(entry).is_absolute() else base / entry
+        if not candidate.exists() and (bag / PurePath(entry).name).exists():
+            candidate = bag / PurePath(entry).name
+        out.append(candidate)
+    return out
 
 
 class BagReader:
@@ -96,8 +122,14 @@ class BagReader:
         self.path = Path(path)
         if self.path.is_dir():
             self.metadata = meta_mod.load(self.path)
-            names = [PurePath(p).name for p in self.metadata["relative_file_paths"]]
-            self._files = [_open_mcap(self.path / n, self.path) for n in names]
+            mode = self.metadata["compression_mode"]
+            if mode.lower() in ("file", "message"):
+                raise BagCorruptError(self.path / meta_mod.METADATA_FILE,
+                                      f"{mode}-compressed bag ({self.metadata['compression_format']}"
+                                      ") is not supported: decompress the files and remove "
+                                      "compression_mode/compression_format from metadata.yaml")
+            self._files = [_open_mcap(p, self.path) for p in _file_paths(self.path,
+                                                                         self.metadata)]
         elif self.path.exists():
             self._files = [_open_mcap(self.path, self.path)]
             self.metadata = self._files[0].rosbag2_metadata
@@ -106,6 +138,8 @@ class BagReader:
                                              ".mcap file)")
         self.topics = self._collect_topics()
         self._by_name = {t.name: t for t in self.topics}
+        self._decoders: decode_mod.Decoders | None = None
+        self._schemas: dict[str, tuple[str, bytes]] = {}
 
     # -- topics ------------------------------------------------------------------------------
     def _channel_topics(self) -> dict[str, TopicInfo]:
@@ -185,7 +219,10 @@ class BagReader:
 
     @property
     def ros_distro(self) -> str:
-        return str((self.metadata or {}).get("ros_distro", "") or "")
+        """metadata ``ros_distro`` (version 8+), else the MCAP record's ``ROS_DISTRO``, as
+        rosbag2's MCAP plugin reads it."""
+        distro = str((self.metadata or {}).get("ros_distro", "") or "")
+        return distro or next((f.ros_distro for f in self._files if f.ros_distro), "")
 
     @property
     def size_bytes(self) -> int:
@@ -203,8 +240,25 @@ class BagReader:
         out: dict[str, tuple[str, bytes]] = {}
         for f in self._files:
             for schema in f.summary.schemas.values():
-                out.setdefault(schema.name, (schema.encoding, schema.data))
+                if schema.name not in out or (not out[schema.name][1] and schema.data):
+                    out[schema.name] = (schema.encoding, schema.data)
         return out
+
+    def decode(self, message: BagMessage) -> Any:
+        """The message decoded with the definition in the bag (or, where the bag has none,
+        the one installed here), as an object with the message's fields as attributes.
+        Raises :class:`BagDecodeError`."""
+        if self._decoders is None:
+            self._decoders = decode_mod.Decoders()
+            self._schemas = self.schemas()
+        encoding, data = self._schemas.get(message.type_name, ("", b""))
+        try:
+            decoder, _ = self._decoders.get(message.type_name, encoding, data)
+            return decoder(message.data)
+        except Exception as exc:  # DefinitionUnavailable, parser and CDR errors
+            raise BagDecodeError(self.path, f"message on '{message.topic}' at "
+                                 f"{message.log_time_ns} does not decode as "
+                                 f"{message.type_name}: {exc}") from None
 
     # -- messages ----------------------------------------------------------------------------
     def _iter_file(self, f: _File, topics: list[str] | None,

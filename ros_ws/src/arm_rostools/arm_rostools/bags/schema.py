@@ -74,6 +74,11 @@ def _dependencies(text: str, package: str, fmt: str) -> list[str]:
     return sorted(deps)  # std::set<std::string> iteration order
 
 
+def msg_dependencies(text: str, package: str) -> list[str]:
+    """Types (``pkg/Type``) a .msg or .srv text refers to, in rosbag2's order."""
+    return _dependencies(text, package, "msg")
+
+
 def _full_text(root: str, fmt: str) -> str:
     seen: set[str] = set()
     extension = ".msg" if fmt == "msg" else ".idl"
