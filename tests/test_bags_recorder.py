@@ -1,6 +1,7 @@
-"""The recorder node in its own process: all N numbered messages in the bag after SIGINT or
-SIGTERM, kill -9 recoverable by reindex, topic selection (list, regex, --all) with the
-publishers' offered QoS stored, and sim-time logging. Every run has its own ROS domain."""
+"""The recorder: topic selection without ROS (the pure topic filter), then the node in its own
+process: all N numbered messages in the bag after SIGINT or SIGTERM, kill -9 recoverable by
+reindex, topic selection (list, regex, --all) with the publishers' offered QoS stored, and
+sim-time logging. Every run has its own ROS domain."""
 
 from __future__ import annotations
 
@@ -15,13 +16,73 @@ import pytest
 import yaml
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
 
 from arm_rostools.bags import BagReader, reindex, verify
+from arm_rostools.cdr import serialize
+from arm_rostools.record.topic_filter import TopicFilter, TopicSelectionError, is_hidden, qualify
 from arm_rostools.ros_env import DomainLease, ros_environment
 
-# Publishes N numbered messages (header.stamp.sec = i for JointState, data[0] = i for arrays)
-# on each topic of a JSON spec, at RATE Hz (0: as fast as possible), once every topic has its
-# wanted number of subscribers; optionally publishes /clock (sim time 1000 s + i ms) first.
+
+# --------------------------------------------------------------------------- topic filter (pure)
+
+def test_filter_explicit_list_is_qualified_and_exact():
+    f = TopicFilter.create(["arm/joint_states", "/diagnostics"])
+    assert f.topics == ("/arm/joint_states", "/diagnostics")
+    assert f.selects("/arm/joint_states") and f.selects("/diagnostics")
+    assert not f.selects("/arm/joint_states_extra") and not f.selects("/arm")
+    assert qualify("a/b") == "/a/b" and qualify("/a/b") == "/a/b"
+
+
+def test_filter_regex_matches_the_whole_name():
+    f = TopicFilter.create(regex="/arm/.*_states")
+    assert f.selects("/arm/joint_states")
+    assert not f.selects("/x/arm/joint_states")     # fullmatch: not a search
+    assert not f.selects("/arm/joint_states/raw")
+    assert TopicFilter.create(regex="arm").selects("arm") and \
+        not TopicFilter.create(regex="arm").selects("/arm")
+
+
+def test_filter_all_skips_hidden_topics_unless_included():
+    f = TopicFilter.create(all_topics=True)
+    assert f.selects("/arm/joint_states") and f.selects("/rosout")
+    assert not f.selects("/t/c/_hidden") and not f.selects("/_internal/x")
+    assert TopicFilter.create(all_topics=True, include_hidden=True).selects("/t/c/_hidden")
+    assert is_hidden("/a/_b/c") and not is_hidden("/a/b_c") and not is_hidden("/")
+
+
+def test_filter_hidden_only_affects_all():
+    # as before the split: an explicit name or a regex match records a hidden topic
+    assert TopicFilter.create(["/t/_hidden"]).selects("/t/_hidden")
+    assert TopicFilter.create(regex="/t/.*").selects("/t/_hidden")
+
+
+def test_filter_exclude_wins_over_list_regex_and_all():
+    f = TopicFilter.create(["/a/keep", "/a/drop"], regex="/b/.*", all_topics=True,
+                           exclude_regex=".*/drop")
+    assert f.selects("/a/keep") and f.selects("/b/x") and f.selects("/c")
+    assert not f.selects("/a/drop") and not f.selects("/b/drop") and not f.selects("/c/drop")
+    # exclude is a whole-name match too
+    assert TopicFilter.create(all_topics=True, exclude_regex="drop").selects("/drop")
+
+
+def test_filter_without_a_selection_or_with_a_bad_regex_is_a_one_line_error():
+    for kwargs, needle in (({}, "nothing to record"), ({"regex": "("}, "invalid topic regex"),
+                           ({"all_topics": True, "exclude_regex": "["}, "invalid topic regex")):
+        with pytest.raises(TopicSelectionError) as err:
+            TopicFilter.create(**kwargs)
+        assert needle in str(err.value) and "\n" not in str(err.value)
+    with pytest.raises(TopicSelectionError):
+        TopicFilter.create(regex="")                 # an empty regex selects nothing
+
+
+# --------------------------------------------------------------------------- the node (processes)
+
+# Publishes N numbered messages (header.stamp.sec = i for JointState; data = [i] * 36 for
+# arrays, published as their canonical CDR bytes so a test can compare what was recorded byte
+# for byte) on each topic of a JSON spec, at RATE Hz (0: as fast as possible), once every topic
+# has its wanted number of subscribers; optionally publishes /clock (sim time 1000 s + i ms)
+# first.
 PUBLISHER = textwrap.dedent("""
     import json, sys, time
     import rclpy
@@ -30,6 +91,7 @@ PUBLISHER = textwrap.dedent("""
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray
     from rosgraph_msgs.msg import Clock
+    from arm_rostools.cdr import serialize
     spec, n, rate, clock = json.loads(sys.argv[1]), int(sys.argv[2]), float(sys.argv[3]), sys.argv[4] == "1"
     rclpy.init()
     node = rclpy.create_node("numbered_publisher")
@@ -58,7 +120,7 @@ PUBLISHER = textwrap.dedent("""
                 m = JointState(name=["j0"], position=[float(i)], velocity=[0.0], effort=[0.0])
                 m.header.stamp.sec = i
             else:
-                m = Float64MultiArray(data=[float(i)] * 36)
+                m = serialize(Float64MultiArray(data=[float(i)] * 36))
             pub.publish(m)
         if rate > 0:
             nxt += 1.0 / rate
@@ -82,7 +144,7 @@ class Run:
         self.procs: list[subprocess.Popen] = []
 
     def recorder(self, *args: str) -> subprocess.Popen:
-        proc = subprocess.Popen([sys.executable, "-m", "arm_rostools.recorder", *args],
+        proc = subprocess.Popen([sys.executable, "-m", "arm_rostools.record", *args],
                                 env=self.env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                 text=True)
         self.procs.append(proc)
@@ -120,6 +182,32 @@ def stop(proc: subprocess.Popen, sig: int) -> str:
     return out
 
 
+def _wait_for(condition, timeout: float) -> bool:
+    """Until ``condition()`` (checked every 20 ms) or ``timeout`` [s]; returns it."""
+    deadline = time.monotonic() + timeout
+    while not condition() and time.monotonic() < deadline:
+        time.sleep(0.02)
+    return condition()
+
+
+def _messages_in_complete_chunks(bag_dir) -> int:
+    """Messages in the complete chunks of a bag being written (mcap's own stream reader; the
+    open chunk is not in the file yet)."""
+    from mcap.records import Chunk, Message
+    from mcap.stream_reader import StreamReader, breakup_chunk
+
+    count = 0
+    for path in sorted(bag_dir.glob("*.mcap")):
+        with open(path, "rb") as fh:
+            try:
+                for record in StreamReader(fh, skip_magic=False, emit_chunks=True).records:
+                    if isinstance(record, Chunk):
+                        count += sum(isinstance(r, Message) for r in breakup_chunk(record))
+            except Exception:  # noqa: BLE001 - the file ends inside a record: stop there
+                pass
+    return count
+
+
 def js_numbers(bag: BagReader, topic: str) -> list[int]:
     return [deserialize_message(m.data, JointState).header.stamp.sec
             for m in bag.messages([topic])]
@@ -150,7 +238,11 @@ def test_kill_9_recorder_then_reindex(run, tmp_path):
     out_dir = tmp_path / "rec"
     rec = run.recorder("/arm/joint_states", "-o", str(out_dir), "--chunk-size", "4096")
     run.publish([{"topic": "/arm/joint_states", "type": "js"}], n, rate=2000)
-    time.sleep(0.3)
+    per_chunk = 4096 // 100 + 1      # a message record here is about 100 bytes
+    # every message is acknowledged (received); wait until the recorder has also written all
+    # but the open chunk, then kill it mid-run
+    assert _wait_for(lambda: _messages_in_complete_chunks(out_dir) >= n - per_chunk, 30.0), \
+        f"the recorder wrote {_messages_in_complete_chunks(out_dir)} of {n} messages"
     rec.kill()
     rec.wait(timeout=10)
     assert not (out_dir / "metadata.yaml").exists()
@@ -158,7 +250,6 @@ def test_kill_9_recorder_then_reindex(run, tmp_path):
     assert report.files[0].status == "recovered"
     bag = BagReader(out_dir)
     got = js_numbers(bag, "/arm/joint_states")
-    per_chunk = 4096 // 100 + 1      # a message record here is about 100 bytes
     assert got == list(range(len(got)))                 # nothing lost before the cut
     assert n - per_chunk <= len(got) <= n               # at most the open chunk is missing
     assert verify(out_dir).ok
@@ -185,7 +276,19 @@ def test_selection_regex_all_and_offered_qos(run, tmp_path):
     assert matrix.type == "std_msgs/msg/Float64MultiArray"
     [offered] = matrix.offered_qos_profiles
     assert offered["reliability"] == "best_effort" and offered["durability"] == "volatile"
-    assert matrix.count > 150  # best effort over loopback: (nearly) all
+    # Best effort: how many arrive depends on the machine's load (123 of 200 were seen on a
+    # loaded 2-core CI machine), so the count is not asserted beyond "some". What is
+    # load-independent: each recorded message is one that was sent, byte for byte, and they
+    # are in the order sent (no duplicates, nothing invented or reordered).
+    sent = {serialize(Float64MultiArray(data=[float(i)] * 36)): i for i in range(200)}
+    recorded = [m.data for m in all_bag.messages(["/t/b/matrix"])]
+    assert len(recorded) == matrix.count >= 1
+    unknown = [d for d in recorded if d not in sent]
+    assert not unknown, f"{len(unknown)} recorded message(s) were never sent"
+    order = [sent[d] for d in recorded]
+    assert order == sorted(set(order)), "best-effort messages recorded out of order or twice"
+    # the reliable topic in the same bag is complete whatever the load
+    assert js_numbers(all_bag, "/t/a/joints") == list(range(200))
     meta = yaml.safe_load((tmp_path / "all" / "metadata.yaml").read_text())
     stored = {t["topic_metadata"]["name"]: t["topic_metadata"]["offered_qos_profiles"]
               for t in meta["rosbag2_bagfile_information"]["topics_with_message_count"]}
@@ -213,7 +316,7 @@ def test_bad_arguments_are_one_line_errors(run, tmp_path):
     for args in (["-o", str(tmp_path / "nothing")],
                  ["/x", "-o", str(tmp_path / "busy")],
                  ["--regex", "(", "-o", str(tmp_path / "re")]):
-        result = subprocess.run([sys.executable, "-m", "arm_rostools.recorder", *args],
+        result = subprocess.run([sys.executable, "-m", "arm_rostools.record", *args],
                                 env=run.env, capture_output=True, text=True, timeout=60)
         assert result.returncode == 2, result.stderr
         lines = result.stderr.strip().splitlines()

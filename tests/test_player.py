@@ -14,10 +14,12 @@ from pathlib import Path
 
 import pytest
 
-from arm_rostools import player as pl
+from arm_rostools import play as pl
 from arm_rostools.bags import errors as bag_errors
-from arm_rostools.player import (PlaybackClock, Playback, PlayMessage, PlayOptions, SpinTimer,
-                                adapt_qos, jitter_stats, load_source)
+from arm_rostools.errors import ParameterError
+from arm_rostools.play import (PlaybackClock, Playback, PlayMessage, PlayOptions, SpinTimer,
+                               jitter_stats, load_source)
+from arm_rostools.qos_adapt import adapt_offer_to_recorded_offers as adapt_qos
 from arm_rostools.ros_env import DomainLease, ros_environment
 
 MS = 1_000_000
@@ -160,7 +162,7 @@ def test_start_paused_waits_for_resume():
 def test_set_rate_applies_from_the_current_bag_time():
     _, out = _play(script=[(15, lambda p: p.set_rate(2.0))])
     assert out == [(0, 0), (10, 10), (17.5, 20), (22.5, 30)]
-    with pytest.raises(pl.ParameterError):
+    with pytest.raises(ParameterError):
         Playback(_messages()).set_rate(0.0)
 
 
@@ -233,7 +235,7 @@ def test_unordered_messages_and_bad_options_are_rejected():
         Playback(list(reversed(_messages())))
     for bad in (PlayOptions(rate=0), PlayOptions(rate=-1), PlayOptions(rate=math.inf),
                 PlayOptions(start_offset_s=-1), PlayOptions(delay_s=math.nan)):
-        with pytest.raises(pl.ParameterError):
+        with pytest.raises(ParameterError):
             Playback(_messages(), bad)
 
 
@@ -389,7 +391,7 @@ def test_csv_is_imported_on_the_fly(tmp_path):
 
 # --------------------------------------------------------------------------- live (processes)
 
-PLAYER = [sys.executable, "-m", "arm_rostools.player"]
+PLAYER = [sys.executable, "-m", "arm_rostools.play"]
 
 
 def _player_cmd(bag, **params):
@@ -561,17 +563,28 @@ def test_live_services_pause_resume_play_next_and_rate(tmp_path, monkeypatch):
     assert "rate 4" in out
 
 
-def test_live_player_stops_cleanly_on_sigterm_and_sigint(tmp_path):
+def test_live_player_stops_cleanly_on_sigterm_and_sigint(tmp_path, monkeypatch):
     import signal
     _write_bag(tmp_path / "bag", n=20, period_ms=1000.0)  # 20 s: would outlive the test
-    with DomainLease() as lease:
+    with DomainLease() as lease, _ros(lease.domain_id, monkeypatch) as (node, ex):
+        got = []
+        node.create_subscription(_jt(), "/inceptor/collective", got.append, _reliable(),
+                                 raw=True)
         for sig in (signal.SIGTERM, signal.SIGINT):
-            proc = subprocess.Popen(_player_cmd(tmp_path / "bag", loop=True),
+            got.clear()
+            proc = subprocess.Popen(_player_cmd(tmp_path / "bag", loop=True,
+                                                wait_for_subscribers=1),
                                     env=ros_environment(lease.domain_id), text=True,
                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-            time.sleep(2.0)
-            proc.send_signal(sig)
-            code, out, err = _finish(proc, timeout=15.0)
+            try:
+                # the first message is due at once: playing, so the signal handlers are set
+                assert _spin_until(ex, lambda: len(got) >= 1, 30.0, proc), "nothing played"
+                proc.send_signal(sig)
+                code, out, err = _finish(proc, timeout=15.0)
+            finally:
+                if proc.poll() is None:
+                    proc.kill()
+                    proc.wait()
             assert code == 0, err
             assert "stopped" in out and "Traceback" not in err
 
@@ -657,7 +670,7 @@ def test_cli_play_bag_end_to_end(tmp_path, monkeypatch):
 
 # --------------------------------------------------------------------------- round trip
 
-#: The fastest lossless rate, measured (see the module docstring of arm_rostools.player): rate
+#: The fastest lossless rate, measured (see docs/rostools/player.md, "Throughput"): rate
 #: 1000 on 1 kHz data is unthrottled (every message already due: the player publishes as fast
 #: as it can, 30-50k msg/s to the recorder here), and it is lossless when the offered history
 #: holds the burst: `arm import-log` records keep-last 100000 (the pipeline QoS), or, for a bag
@@ -680,7 +693,7 @@ def test_round_trip_csv_import_bag_play_record_bag(tmp_path, rate, seconds, reco
     from arm_pipeline.codecs import collective as collective_msgs
     from arm_bringup import inputs
     from arm_rostools.bags import BagReader, BagWriter, make_profile
-    from arm_bringup.process import import_to_bag
+    from arm_bringup.batch import import_to_bag
     csv = _write_csv(tmp_path / "log.csv", seconds=seconds)
     bag, count = import_to_bag(csv, tmp_path / "imported", rate_hz=1000.0)  # `arm import-log`
     imported = [(m.log_time_ns, m.data) for m in BagReader(bag).messages()]
@@ -694,7 +707,7 @@ def test_round_trip_csv_import_bag_play_record_bag(tmp_path, rate, seconds, reco
                 writer.write(collective_msgs.TOPIC, data, stamp)
     with DomainLease() as lease:
         env = ros_environment(lease.domain_id)
-        recorder = subprocess.Popen([sys.executable, "-m", "arm_rostools.recorder",
+        recorder = subprocess.Popen([sys.executable, "-m", "arm_rostools.record",
                                      collective_msgs.TOPIC, "-o", str(tmp_path / "recorded")],
                                     env=env, text=True, stdout=subprocess.PIPE,
                                     stderr=subprocess.PIPE)
@@ -738,16 +751,34 @@ def test_blocked_publish_is_retried_not_lost(tmp_path, monkeypatch):
     assert calls == [b"m0"] * 3 and player.publish_retries == 2
 
 
+def test_missing_message_type_is_a_player_error_naming_the_topic(monkeypatch):
+    src = pl.PlaySource("mem", [pl.TopicInfo("/a", "no_such_pkg/msg/Nope")], _messages(), BAG0)
+    with DomainLease() as lease, _ros(lease.domain_id, monkeypatch) as (node, _):
+        with pytest.raises(pl.PlayerError) as err:
+            pl.TracePlayer("type_player", source=src, context=node.context)
+    assert str(err.value).startswith("/a: ") and "no_such_pkg/msg/Nope" in str(err.value)
+    assert "\n" not in str(err.value)
+
+
+def test_the_player_core_imports_without_rclpy():
+    """The ROS-free modules (and a source loader importing play.source) stay light."""
+    code = ("import sys; import arm_rostools.play, arm_rostools.play.playback, "
+            "arm_rostools.play.source; assert 'rclpy' not in sys.modules, 'rclpy imported'")
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                            timeout=60)
+    assert result.returncode == 0, result.stderr
+
+
 def test_player_under_the_launcher_and_harness(tmp_path):
     """The player as a launched node: parameters through the launcher's params file, node name
     from the launcher (services follow it), the collector sees every payload, exit 0 ends the
     graph, nothing is left behind."""
     from std_srvs.srv import Trigger
 
-    from arm_rostools.launcher import Graph, NodeSpec
+    from arm_rostools.launch import Graph, NodeSpec
     from arm_rostools.testing import Topic, launch_graph
     payloads = _write_bag(tmp_path / "bag", n=30, period_ms=5.0)
-    graph = Graph([NodeSpec("replay", module="arm_rostools.player", on_exit="shutdown",
+    graph = Graph([NodeSpec("replay", module="arm_rostools.play", on_exit="shutdown",
                             parameters={"bag": str(tmp_path / "bag"), "rate": 2,
                                         "topics": ["/inceptor/collective"],
                                         "start_paused": True, "wait_for_subscribers": 1})])
@@ -758,19 +789,17 @@ def test_player_under_the_launcher_and_harness(tmp_path):
         assert client.wait_for_service(timeout_sec=20)
         # the collector spins in its own thread: a blocking-ish wait on the future is fine
         future = client.call_async(Trigger.Request())
-        deadline = time.monotonic() + 10
-        while not future.done() and time.monotonic() < deadline:
-            time.sleep(0.01)
+        answered = threading.Event()
+        future.add_done_callback(lambda _f: answered.set())
+        assert answered.wait(10), "play_next did not answer"
         assert future.result().success
         assert g.collector.wait_for("/inceptor/collective", 1, timeout=10)
         resume = node.create_client(Trigger, "/replay/resume")
         assert resume.wait_for_service(timeout_sec=10)
         resume.call_async(Trigger.Request())
         got = g.collector.wait_for("/inceptor/collective", len(payloads), timeout=20)
-        deadline = time.monotonic() + 20
-        while g.result is None and time.monotonic() < deadline:
-            time.sleep(0.05)
-        assert g.result is not None and g.result.failed_node is None
+        result = g.run.wait(20)  # the player exits at the end: on_exit shutdown ends the graph
+        assert result is not None and result.failed_node is None
         assert any("/inceptor/collective: 30" in line for line in g.output("replay"))
     assert [bytes(m) for m in got] == payloads
     assert g.processes_alive() == []

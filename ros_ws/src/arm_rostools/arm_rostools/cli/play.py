@@ -1,5 +1,6 @@
 """`arm play BAG_OR_CSV`: play a bag (directory or bare .mcap) or a collective log like
-``ros2 bag play`` (Jazzy). The node and every option are described in :mod:`arm_rostools.player`.
+``ros2 bag play`` (Jazzy). The node is :mod:`arm_rostools.play.node`; every option is described
+in ``docs/rostools/player.md``.
 
 The input is read and checked before ROS starts: a missing or corrupt bag, a bad CSV or an
 unknown ``--topics`` name raises the bag library's ``BagError`` or an ``ArmBringupError`` (one
@@ -47,7 +48,7 @@ def _non_negative_int(text: str) -> int:
 
 
 def register(subparsers) -> None:
-    from ..player import DEFAULT_CLOCK_HZ, DEFAULT_NODE_NAME
+    from ..play.node import DEFAULT_CLOCK_HZ, DEFAULT_NODE_NAME
 
     p = subparsers.add_parser(
         "play", help="play a bag or a collective log (like `ros2 bag play`)",
@@ -92,7 +93,7 @@ def register(subparsers) -> None:
 
 
 def parameters_from_args(args: argparse.Namespace) -> dict:
-    """The :class:`~arm_rostools.player.TracePlayer` parameters for parsed ``arm play`` args."""
+    """The :class:`~arm_rostools.play.node.TracePlayer` parameters for parsed ``arm play`` args."""
     return {
         "bag": str(args.input), "rate": float(args.rate), "loop": bool(args.loop),
         "clock_publish_frequency": float(args.clock),
@@ -109,7 +110,8 @@ def parameters_from_args(args: argparse.Namespace) -> dict:
 def cmd_play(args: argparse.Namespace) -> int:
     from rclpy.parameter import Parameter
 
-    from ..player import load_source, run_player
+    from ..play.node import run_player
+    from ..play.source import load_source
 
     source = load_source(args.input, args.topics, args.import_rate)  # errors: one line, exit 2
     overrides = [Parameter(name, value=value)

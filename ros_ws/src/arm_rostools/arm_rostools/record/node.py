@@ -1,23 +1,16 @@
-"""MCAP recorder node: ``ros2 bag record`` for this project (rosbag2 Jazzy compatible bags).
+"""The recorder node: ``ros2 bag record`` for this project (rosbag2 Jazzy compatible bags).
 
-Raw (serialized) subscriptions store the exact CDR bytes; each message is logged at its
-receive time (the middleware's reception timestamp, or the node's ROS time when
-``use_sim_time`` is on, i.e. /clock) and published at its source timestamp (never 0: the
-receive time stands in). Topics come from an explicit list, a regular expression (matched
-against the whole name, like rosbag2's ``--regex``) or ``--all``; the graph is polled every
-``discovery_interval_s`` and a topic is subscribed as soon as it has a publisher, with a QoS
-that matches the publishers' offers (reliable only if all offer reliable, transient local only
-if all do — rosbag2's ``adapt_request_to_offers``). The publishers' offered profiles are stored
-per channel. SIGINT/SIGTERM stop it cleanly: pending messages are drained, the bag is finished
-(summary, metadata.yaml), a per-topic summary is printed.
-
-The bag format itself lives in :mod:`arm_rostools.bags` (ROS-free).
+:class:`Recorder` polls the graph, subscribes (raw: the exact CDR bytes) to every topic its
+:class:`~.topic_filter.TopicFilter` selects as soon as the topic has a publisher, with a QoS
+matching the publishers' offers (:func:`arm_rostools.qos_adapt.adapt_request_to_offers`), and
+writes each message to a :class:`~arm_rostools.bags.BagWriter` (the ROS-free bag format).
+:func:`record` runs it in a process until SIGINT/SIGTERM; :func:`main` is ``arm_recorder`` /
+``python -m arm_rostools.record``. Behaviour, timestamps and QoS: ``docs/rostools/recorder.md``.
 """
 
 from __future__ import annotations
 
 import argparse
-import re
 import signal
 import sys
 import time
@@ -26,23 +19,16 @@ from typing import Iterable, Sequence
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from .bags import BagError, BagWriter
-from .bags.mcap_io import DEFAULT_CHUNK_SIZE
-from .bags.qos import profile_from_rclpy
+from .. import qos_adapt
+from ..bags import BagError, BagWriter
+from ..bags.mcap_io import DEFAULT_CHUNK_SIZE
+from ..bags.qos import profile_from_rclpy
+from ..drain import drain
+from ..errors import MessageTypeError
+from ..msgtypes import message_class, split_type_name
+from .topic_filter import TopicFilter, TopicSelectionError
 
-
-def _is_hidden(topic: str) -> bool:
-    return any(part.startswith("_") for part in topic.split("/") if part)
-
-
-def _message_class(type_name: str):
-    """The Python message class of ``pkg/msg/Type`` (rosidl_runtime_py is not in the wheels)."""
-    import importlib
-
-    package, namespace, name = type_name.split("/")
-    if namespace != "msg":
-        raise ValueError(f"'{type_name}' is not a message type")
-    return getattr(importlib.import_module(f"{package}.msg"), name)
+__all__ = ["Recorder", "main", "record"]
 
 
 class Recorder(Node):
@@ -52,7 +38,7 @@ class Recorder(Node):
     (the signal handlers of :func:`record` call it), then drains and closes the bag.
     """
 
-    #: messages taken per subscription callback (see :meth:`_callback_for`)
+    #: messages taken per executor wake-up of a subscription (see :mod:`arm_rostools.drain`)
     DRAIN_BATCH = 256
 
     def __init__(self, output_dir: str, *, topics: Iterable[str] = (), regex: str | None = None,
@@ -62,16 +48,11 @@ class Recorder(Node):
                  custom_metadata: dict[str, str] | None = None, include_hidden: bool = False,
                  discovery_interval_s: float = 0.1, queue_depth: int = 0,
                  node_name: str = "arm_recorder", context=None) -> None:
-        self.selected_topics = [self._qualify(t) for t in topics]
-        if not self.selected_topics and not regex and not all_topics:
-            raise BagError(output_dir, "nothing to record: give topics, --regex or --all")
-        try:
-            self._regex = re.compile(regex) if regex else None
-            self._exclude = re.compile(exclude_regex) if exclude_regex else None
-        except re.error as exc:
-            raise BagError(output_dir, f"invalid topic regex: {exc}") from None
-        self.all_topics = all_topics
-        self.include_hidden = include_hidden
+        try:  # before the writer: a bad selection must not leave an output directory behind
+            self.topic_filter = TopicFilter.create(topics, regex, all_topics, exclude_regex,
+                                                   include_hidden)
+        except TopicSelectionError as exc:
+            raise BagError(output_dir, str(exc)) from None
         self.use_sim_time = use_sim_time
         self.queue_depth = queue_depth
         self.writer = BagWriter(output_dir, chunk_size=chunk_size, custom_metadata=custom_metadata,
@@ -93,22 +74,7 @@ class Recorder(Node):
         self._timer = self.create_timer(discovery_interval_s, self._discover,
                                         clock=Clock(clock_type=ClockType.STEADY_TIME))
 
-    @staticmethod
-    def _qualify(topic: str) -> str:
-        return topic if topic.startswith("/") else "/" + topic
-
     # -- discovery ---------------------------------------------------------------------------
-    def _selected(self, topic: str) -> bool:
-        if self._exclude is not None and self._exclude.fullmatch(topic):
-            return False
-        if topic in self.selected_topics:
-            return True
-        if self._regex is not None and self._regex.fullmatch(topic):
-            return True
-        if self.all_topics:
-            return self.include_hidden or not _is_hidden(topic)
-        return False
-
     def _warn_once(self, key: str, text: str) -> None:
         if key not in self._warned:
             self._warned.add(key)
@@ -118,7 +84,7 @@ class Recorder(Node):
         if self._stop:
             return
         for topic, types in self.get_topic_names_and_types():
-            if topic in self._subs or not self._selected(topic):
+            if topic in self._subs or not self.topic_filter.selects(topic):
                 continue
             if len(types) != 1:
                 self._warn_once(topic, f"topic '{topic}' has several types {types}: not recorded")
@@ -131,11 +97,18 @@ class Recorder(Node):
             except BagError as exc:
                 self._warn_once(topic, f"topic '{topic}' not recorded: {exc}")
 
+    @staticmethod
+    def _recordable_class(type_name: str) -> type:
+        """The message class of a topic type; only ``pkg/msg/Type`` topics are recorded
+        (service event topics are rosbag2's ``--services``, which we do not implement)."""
+        if split_type_name(type_name)[1] != "msg":
+            raise MessageTypeError(f"'{type_name}' is not a message type")
+        return message_class(type_name)
+
     def _subscribe(self, topic: str, type_name: str, publishers) -> None:
-        from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
         try:
-            msg_type = _message_class(type_name)
-        except (AttributeError, ImportError, ValueError) as exc:
+            msg_type = self._recordable_class(type_name)
+        except MessageTypeError as exc:
             self._warn_once(topic, f"topic '{topic}': type '{type_name}' unavailable ({exc})")
             return
         offered = [profile_from_rclpy(p.qos_profile) for p in publishers]
@@ -147,39 +120,28 @@ class Recorder(Node):
                 break
         self.writer.add_topic(topic, type_name, offered, type_hash or None,
                               allow_missing_definition=True)
-        reliable = all(int(p.qos_profile.reliability) == int(ReliabilityPolicy.RELIABLE)
-                       for p in publishers)
-        latched = all(int(p.qos_profile.durability) == int(DurabilityPolicy.TRANSIENT_LOCAL)
-                      for p in publishers)
-        # History does not affect QoS compatibility. KEEP_ALL on a reliable subscription makes
-        # the middleware hold back (not acknowledge) samples the recorder has not taken yet,
-        # so a reliable publisher with enough history never loses one to a slow recorder.
-        qos = QoSProfile(history=(HistoryPolicy.KEEP_ALL if reliable and self.queue_depth <= 0
-                                  else HistoryPolicy.KEEP_LAST),
-                         depth=max(1, self.queue_depth),
-                         reliability=(ReliabilityPolicy.RELIABLE if reliable
-                                      else ReliabilityPolicy.BEST_EFFORT),
-                         durability=(DurabilityPolicy.TRANSIENT_LOCAL if latched
-                                     else DurabilityPolicy.VOLATILE))
+        # queue_depth <= 0: keep-all when every publisher is reliable, so the middleware does
+        # not acknowledge samples the recorder has not taken yet and a reliable publisher with
+        # enough history never loses one to a slow recorder; else keep-last max(1, depth).
+        qos = qos_adapt.adapt_request_to_offers(publishers, self.queue_depth,
+                                                keep_all_if_reliable=self.queue_depth <= 0)
         self.counts[topic] = 0
         self.topic_types[topic] = type_name
-        holder: list = []
-        sub = self.create_subscription(msg_type, topic, self._callback_for(topic, holder), qos,
-                                       raw=True)
-        holder.append(sub)
+        sub = self.create_subscription(msg_type, topic, self._callback_for(topic), qos, raw=True)
         self._subs[topic] = sub
         self.get_logger().info(f"Subscribed to topic '{topic}'")
 
-    def _callback_for(self, topic: str, holder: list):
-        """The subscription callback. After the executor hands it one message it takes the
-        ones already queued on the same subscription directly (up to ``DRAIN_BATCH``): the
-        executor's per-message wait-set round trip is what limits rclpy's throughput."""
+    def _callback_for(self, topic: str):
+        """The subscription callback: writes the message the executor hands it, then the ones
+        already queued on the same subscription (up to ``DRAIN_BATCH`` per wake-up,
+        :func:`arm_rostools.drain.drain`)."""
         write = self.writer.write
         counts = self.counts
+        subs = self._subs
         clock = self._ros_clock
         sim = self.use_sim_time
         time_ns = time.time_ns
-        batch = self.DRAIN_BATCH
+        more = self.DRAIN_BATCH - 1
 
         def store(data: bytes, info: dict) -> None:
             if sim:
@@ -191,17 +153,9 @@ class Recorder(Node):
         def on_message(data: bytes, info: dict) -> None:
             store(data, info)
             taken = 1
-            if holder:
-                sub = holder[0]
-                with sub.handle:
-                    take = sub.handle.take_message
-                    msg_type = sub.msg_type
-                    while taken < batch:
-                        item = take(msg_type, True)
-                        if item is None:
-                            break
-                        store(item[0], item[1])
-                        taken += 1
+            sub = subs.get(topic)
+            if sub is not None:
+                taken += drain(sub, store, True, more, with_info=True)
             counts[topic] += taken
             self.total += taken
 
@@ -216,7 +170,8 @@ class Recorder(Node):
         return self._stop
 
     def run(self, executor=None, *, drain_quiet_s: float = 0.3, drain_max_s: float = 5.0) -> None:
-        """Spin until :meth:`request_stop`, drain what is still queued, then :meth:`close`."""
+        """Spin until :meth:`request_stop`, take what is still arriving (until nothing came
+        for ``drain_quiet_s``, at most ``drain_max_s``), then :meth:`close`."""
         from rclpy.executors import SingleThreadedExecutor
 
         own = executor is None
@@ -305,9 +260,12 @@ def record(output_dir: str, *, topics: Sequence[str] = (), regex: str | None = N
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Console entry point: ``arm_recorder [TOPICS...] [--all] [--regex R] -o DIR ...``."""
-    from .cli.bag import add_record_arguments, run_record_args
+    from ..cli.record import add_record_arguments, run_record_args
 
-    parser = argparse.ArgumentParser(prog="arm_recorder", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(
+        prog="arm_recorder",
+        description="Record topics to a rosbag2 (Jazzy) MCAP bag directory until "
+                    "SIGINT/SIGTERM, like `ros2 bag record`.")
     add_record_arguments(parser)
     args = parser.parse_args(argv)
     try:
@@ -315,7 +273,3 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BagError as exc:
         print(f"arm_recorder: error: {exc}", file=sys.stderr)
         return 2
-
-
-if __name__ == "__main__":
-    sys.exit(main())

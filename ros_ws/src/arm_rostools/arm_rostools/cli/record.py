@@ -1,0 +1,70 @@
+"""``arm record``: record topics to a rosbag2-compatible MCAP bag, like ``ros2 bag record``.
+
+``cli.py`` calls :func:`register` with its sub-parsers; the handler is stored as ``func``
+(``args.func(args) -> int``). The same arguments make the ``arm_recorder`` console script
+(:func:`arm_rostools.record.node.main`). Bad input raises
+:class:`~arm_rostools.bags.BagError` (one line naming the bag directory and the problem; the
+front end prints it and exits 2). rclpy is imported only when a recording starts, so building
+the ``arm`` parser stays fast. Behaviour: ``docs/rostools/recorder.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from ..bags import BagError
+from ..bags.mcap_io import DEFAULT_CHUNK_SIZE
+
+
+def add_record_arguments(parser: argparse.ArgumentParser) -> None:
+    """The recorder's arguments (``arm record`` and ``arm_recorder``)."""
+    parser.add_argument("topics", nargs="*", metavar="TOPIC", help="topics to record")
+    parser.add_argument("-a", "--all", action="store_true", dest="all_topics",
+                        help="record every topic (the graph is polled; new topics are added)")
+    parser.add_argument("-e", "--regex", default=None, metavar="R",
+                        help="record topics whose whole name matches this regular expression")
+    parser.add_argument("-x", "--exclude-regex", default=None, metavar="R",
+                        help="do not record topics whose whole name matches this expression")
+    parser.add_argument("--include-hidden-topics", action="store_true",
+                        help="with --all, also record hidden topics (a name part starting "
+                             "with _); a listed name or --regex match is always recorded")
+    parser.add_argument("-o", "--output", required=True, metavar="DIR",
+                        help="bag directory to create (must not exist, or be empty)")
+    parser.add_argument("--use-sim-time", action="store_true",
+                        help="log messages at /clock time instead of their receive time")
+    parser.add_argument("-d", "--max-bag-duration", type=float, default=None, metavar="S",
+                        help="split the bag into files of at most S seconds")
+    parser.add_argument("-b", "--max-bag-size", type=int, default=None, metavar="B",
+                        help="split the bag into files of about B bytes (minimum 1024)")
+    parser.add_argument("--chunk-size", type=int, default=DEFAULT_CHUNK_SIZE, metavar="B",
+                        help="MCAP chunk size in bytes (default %(default)s, as rosbag2); a "
+                             "killed recorder loses at most the open chunk")
+    parser.add_argument("--custom-data", action="append", default=[], metavar="KEY=VALUE",
+                        help="custom_data entry of metadata.yaml (repeatable)")
+
+
+def run_record_args(args: argparse.Namespace) -> int:
+    """Record with parsed :func:`add_record_arguments` until SIGINT/SIGTERM; returns 0."""
+    custom = {}
+    for item in args.custom_data:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise BagError(args.output, f"--custom-data '{item}' is not KEY=VALUE")
+        custom[key] = value
+    from ..record.node import record  # imports rclpy
+
+    record(args.output, topics=args.topics, regex=args.regex, all_topics=args.all_topics,
+           use_sim_time=args.use_sim_time, max_bag_duration_s=args.max_bag_duration,
+           max_bag_size_bytes=args.max_bag_size, chunk_size=args.chunk_size,
+           exclude_regex=args.exclude_regex, include_hidden=args.include_hidden_topics,
+           custom_metadata=custom)
+    return 0
+
+
+def register(subparsers) -> None:
+    """Add ``record`` to an argparse sub-parsers object."""
+    rec = subparsers.add_parser(
+        "record", help="record topics to a rosbag2-compatible MCAP bag (like ros2 bag record)",
+        description="Record topics to a rosbag2 (Jazzy) MCAP bag directory until SIGINT/SIGTERM.")
+    add_record_arguments(rec)
+    rec.set_defaults(func=run_record_args)

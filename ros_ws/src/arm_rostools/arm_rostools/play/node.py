@@ -1,0 +1,478 @@
+"""The player node: :class:`TracePlayer` publishes a :class:`~.source.PlaySource` with rclpy,
+and :func:`main` runs it as a process (``python -m arm_rostools.play --ros-args -p bag:=BAG``;
+``arm play`` in :mod:`arm_rostools.cli.play` runs the same node).
+
+The node holds what needs ROS: the publishers (recorded serialized bytes, unchanged, with the
+QoS :func:`arm_rostools.qos_adapt.adapt_offer_to_recorded_offers` derives from the recorded
+offers), ``/clock``, the std_srvs control services and the dynamic ``rate`` parameter, and the
+play thread that runs the ROS-free :class:`~.playback.Playback` after the subscriber wait and
+before the acknowledgement wait. Behaviour, services, QoS and timing:
+``docs/rostools/player.md``.
+"""
+
+from __future__ import annotations
+
+import math
+import signal
+import sys
+import threading
+import time
+from typing import Any, Callable
+
+from rclpy.node import Node
+
+from .. import qos_adapt
+from ..bags.errors import BagError
+from ..errors import MessageTypeError, ParameterError, RosToolsError
+from ..msgtypes import message_class
+from .clock import NS_PER_S
+from .playback import Playback, PlayOptions
+from .source import PlayMessage, PlaySource, check_topics, load_source
+from .timer import DEFAULT_SPIN_US, SpinTimer
+
+__all__ = ["DEFAULT_CLOCK_HZ", "DEFAULT_NODE_NAME", "PUBLISH_RETRY_LIMIT_S", "SWITCH_INTERVAL_S",
+           "PlayerError", "SubscriberWaitTimeout", "TracePlayer", "main", "run_player"]
+
+DEFAULT_NODE_NAME = "trace_player"
+#: ``--clock`` without a value (rosbag2's default).
+DEFAULT_CLOCK_HZ = 40.0
+#: GIL switch interval of the player process [s] (CPython's default is 5 ms).
+SWITCH_INTERVAL_S = 0.0001
+#: How long a blocked publish (keep-all history full) is retried before playback fails [s].
+PUBLISH_RETRY_LIMIT_S = 30.0
+
+
+class PlayerError(RosToolsError):
+    """Bad input for the player (unknown type, bad option); ``str`` is one line."""
+
+
+class SubscriberWaitTimeout(PlayerError):
+    """``wait_for_subscribers`` was not satisfied in time (a runtime failure: exit code 1)."""
+
+
+def _coerce(name: str, value: Any, default: Any) -> Any:
+    """A parameter value as the type of its default (``-p rate:=2`` is a float rate)."""
+    try:
+        if value is None:
+            return default
+        if isinstance(default, bool):
+            if isinstance(value, bool):
+                return value
+        elif isinstance(default, int):
+            if isinstance(value, int) and not isinstance(value, bool):
+                return value
+        elif isinstance(default, float):
+            if isinstance(value, (int, float)) and not isinstance(value, bool):
+                return float(value)
+        elif isinstance(default, str):
+            if isinstance(value, str):
+                return value
+        elif isinstance(default, list):
+            if isinstance(value, (list, tuple)) and all(isinstance(v, str) for v in value):
+                return list(value)
+            if isinstance(value, str):  # a single topic
+                return [value]
+    except (TypeError, ValueError):
+        pass
+    raise ParameterError(f"parameter '{name}': {value!r} is not a {type(default).__name__}")
+
+
+def _message_class(type_name: str, topic: str) -> type:
+    """The message class of a played topic; a missing or malformed type names the topic."""
+    try:
+        return message_class(type_name)
+    except MessageTypeError as exc:
+        raise PlayerError(f"{topic}: {exc}") from None
+
+
+def _trigger_callback(handler: Callable[[], tuple[bool, str]]):
+    def callback(request, response):
+        response.success, response.message = handler()
+        return response
+    return callback
+
+
+class TracePlayer(Node):
+    """rclpy node playing a bag or CSV log (parameters: see :data:`PARAMETERS`).
+
+    Construction reads the parameters and the input (errors: ``BagError``, ``LogFormatError``,
+    :class:`PlayerError`, ``ParameterError``: all one line), creates publishers and services;
+    :meth:`start` starts the play thread (subscriber wait, playback, ack wait); :attr:`done` is
+    set when it has finished. ``source=`` passes an already loaded :class:`PlaySource`.
+    """
+
+    #: name -> (default, description)
+    PARAMETERS: dict[str, tuple[Any, str]] = {
+        "bag": ("", "bag directory, bare .mcap or .csv collective log"),
+        "rate": (1.0, "playback rate (> 0); dynamic: setting it is rosbag2's SetRate"),
+        "loop": (False, "play again from the start at the end, until stopped"),
+        "clock_publish_frequency": (0.0, "publish /clock at this rate [Hz]; 0 = off"),
+        "clock_publish_on_topic_publish": (False, "publish /clock before every message"),
+        "start_offset": (0.0, "skip this many seconds from the bag start"),
+        "delay": (0.0, "sleep this many seconds before playing (each loop)"),
+        "topics": ([], "topics to play (empty: all)"),
+        "start_paused": (False, "start paused"),
+        "wait_for_subscribers": (0, "wait until each played topic has N matched subscriptions"),
+        "wait_for_subscribers_timeout": (30.0, "give up waiting for subscribers after [s]"),
+        "wait_acked_timeout": (10.0, "wait at most this long for acknowledgements at the end"),
+        "qos_reliable": (False, "offer reliable QoS whatever was recorded"),
+        "qos_depth": (0, "offer keep-last with this depth (0: as recorded)"),
+        "qos_keep_all": (False, "offer keep-all history"),
+        "import_rate_hz": (1000.0, "resampling rate of a CSV log played directly [Hz]"),
+        "spin_threshold_us": (DEFAULT_SPIN_US, "spin-wait this long before a due time [us]; "
+                                               "0: adapt to the measured wake-up latency"),
+        "play_next_timeout": (5.0, "how long ~/play_next waits for the play thread [s]"),
+    }
+
+    def __init__(self, node_name: str = DEFAULT_NODE_NAME, *, source: PlaySource | None = None,
+                 **kwargs) -> None:
+        super().__init__(node_name, **kwargs)
+        from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+        from rosgraph_msgs.msg import Clock
+        from std_srvs.srv import Trigger
+        from rclpy.impl.implementation_singleton import rclpy_implementation
+        self._RCLError = rclpy_implementation.RCLError
+        self.publish_retries = 0
+        self._SetParametersResult = SetParametersResult
+        self._Clock = Clock
+        p = {}
+        for name, (default, text) in self.PARAMETERS.items():
+            value = self.declare_parameter(
+                name, default, ParameterDescriptor(description=text, dynamic_typing=True)).value
+            p[name] = _coerce(name, value, default)
+        topics = [t for t in (p["topics"] or []) if t]
+        self.options = PlayOptions(rate=float(p["rate"]), loop=bool(p["loop"]),
+                                   start_offset_s=float(p["start_offset"]),
+                                   delay_s=float(p["delay"]),
+                                   start_paused=bool(p["start_paused"]))
+        self.options.validate()
+        self.clock_hz = float(p["clock_publish_frequency"])
+        if not (math.isfinite(self.clock_hz) and self.clock_hz >= 0):
+            raise ParameterError(f"clock_publish_frequency must be >= 0 Hz, got {self.clock_hz}")
+        self.clock_on_messages = bool(p["clock_publish_on_topic_publish"])
+        self.wait_for_subscribers = int(p["wait_for_subscribers"])
+        self.wait_for_subscribers_timeout = float(p["wait_for_subscribers_timeout"])
+        self.wait_acked_timeout = float(p["wait_acked_timeout"])
+        self.play_next_timeout = float(p["play_next_timeout"])
+        if self.wait_for_subscribers < 0:
+            raise ParameterError("wait_for_subscribers must be >= 0")
+        if int(p["qos_depth"]) < 0:
+            raise ParameterError("qos_depth must be >= 0")
+        spin_us = float(p["spin_threshold_us"])
+        if not (math.isfinite(spin_us) and spin_us >= 0):
+            raise ParameterError("spin_threshold_us must be >= 0")
+
+        if source is None:
+            if not p["bag"]:
+                raise ParameterError("parameter 'bag' (the bag or CSV to play) is not set")
+            source = load_source(p["bag"], topics, float(p["import_rate_hz"]))
+        elif topics:
+            check_topics(source.path, topics, [t.name for t in source.topics])
+            source = PlaySource(source.path, [t for t in source.topics if t.name in topics],
+                                [m for m in source.messages if m.topic in topics],
+                                source.start_time_ns, source.all_topics)
+        self.source = source
+
+        self._topic_pubs: dict[str, Any] = {}
+        self.offered_qos: dict[str, dict] = {}
+        for info in source.topics:
+            msg_class = _message_class(info.type, info.name)
+            profile = qos_adapt.adapt_offer_to_recorded_offers(
+                list(info.offered_qos_profiles), reliable=bool(p["qos_reliable"]),
+                depth=int(p["qos_depth"]), keep_all=bool(p["qos_keep_all"]))
+            self.offered_qos[info.name] = profile
+            self._topic_pubs[info.name] = self.create_publisher(msg_class, info.name,
+                                                                qos_adapt.to_rclpy(profile))
+        self._clock_pub = None
+        self.clock_published = 0
+        if self.clock_hz > 0 or self.clock_on_messages:
+            self._clock_pub = self.create_publisher(Clock, "/clock", qos_adapt.clock_qos())
+
+        self.playback = Playback(source.messages, self.options, self._publish,
+                                 start_time_ns=source.start_time_ns,
+                                 timer=SpinTimer(int(spin_us * 1000) if spin_us > 0 else None),
+                                 on_clock=self._publish_clock if self.clock_on_messages else None)
+        if self.clock_hz > 0:
+            from rclpy.clock import Clock as RclClock, ClockType
+            self.create_timer(1.0 / self.clock_hz, self._clock_tick,
+                              clock=RclClock(clock_type=ClockType.STEADY_TIME))
+
+        for name, handler in (("pause", self._srv_pause), ("resume", self._srv_resume),
+                              ("toggle_paused", self._srv_toggle_paused),
+                              ("is_paused", self._srv_is_paused),
+                              ("play_next", self._play_next), ("stop", self._srv_stop)):
+            self.create_service(Trigger, f"~/{name}", _trigger_callback(handler))
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+
+        self.done = threading.Event()
+        self._done_guard = self.create_guard_condition(lambda: None)
+        self.exit_code = 0
+        self.error: str | None = None
+        self.acked = True
+        self.play_wall_s = 0.0
+        self._thread: threading.Thread | None = None
+
+    # ---- publishing (play thread)
+    def _publish(self, message: PlayMessage) -> None:
+        try:
+            self._topic_pubs[message.topic].publish(message.data)
+        except self._RCLError:
+            self._publish_blocked(message)
+
+    def _publish_blocked(self, message: PlayMessage) -> None:
+        """A keep-all reliable writer whose history is full blocks in ``publish`` for the
+        middleware's max blocking time (Fast DDS: 100 ms) and then fails without taking the
+        sample: retry (flow control, nothing lost) until it is taken, stop, or
+        :data:`PUBLISH_RETRY_LIMIT_S`."""
+        deadline = time.monotonic() + PUBLISH_RETRY_LIMIT_S
+        while True:
+            self.publish_retries += 1
+            if self.playback.stopped or time.monotonic() > deadline:
+                raise PlayerError(f"{message.topic}: publish failed for "
+                                  f"{PUBLISH_RETRY_LIMIT_S:g} s (subscribers not taking data)")
+            try:
+                self._topic_pubs[message.topic].publish(message.data)
+                return
+            except self._RCLError:
+                continue
+
+    def _publish_clock(self, bag_time_ns: int) -> None:
+        msg = self._Clock()
+        msg.clock.sec, msg.clock.nanosec = divmod(int(bag_time_ns), NS_PER_S)
+        self._clock_pub.publish(msg)
+        self.clock_published += 1
+
+    def _clock_tick(self) -> None:
+        if self.playback.started.is_set() and not self.playback.finished.is_set():
+            self._publish_clock(self.playback.clock.now())
+
+    # ---- services: handlers return (success, message) for std_srvs/Trigger
+    def _state(self) -> str:
+        return "paused" if self.playback.is_paused() else "playing"
+
+    def _srv_pause(self) -> tuple[bool, str]:
+        self.playback.pause()
+        return True, self._state()
+
+    def _srv_resume(self) -> tuple[bool, str]:
+        self.playback.resume()
+        return True, self._state()
+
+    def _srv_toggle_paused(self) -> tuple[bool, str]:
+        self.playback.toggle_paused()
+        return True, self._state()
+
+    def _srv_is_paused(self) -> tuple[bool, str]:
+        return self.playback.is_paused(), self._state()
+
+    def _srv_stop(self) -> tuple[bool, str]:
+        self.stop()
+        return True, "stopped"
+
+    def _play_next(self) -> tuple[bool, str]:
+        request = self.playback.request_step()
+        if request.wait(self.play_next_timeout):
+            m = request.published
+            return True, f"{m.topic} at {m.log_time_ns} ns"
+        if not self.playback.is_paused():
+            return False, "not paused"
+        return False, "no next message" if request.done else "player not ready"
+
+    def _on_set_parameters(self, params):
+        for param in params:
+            if param.name == "rate":
+                try:
+                    self.playback.set_rate(_coerce("rate", param.value, 1.0))
+                except ParameterError as exc:
+                    return self._SetParametersResult(successful=False, reason=str(exc))
+            elif param.name in self.PARAMETERS:
+                return self._SetParametersResult(
+                    successful=False, reason=f"'{param.name}' cannot change while playing")
+        return self._SetParametersResult(successful=True)
+
+    # ---- lifecycle
+    def start(self) -> None:
+        """Start the play thread (subscriber wait, playback, acknowledgement wait)."""
+        self._thread = threading.Thread(target=self._run, name="trace_player", daemon=True)
+        self._thread.start()
+
+    def stop(self) -> None:
+        self.playback.stop()
+
+    def join(self, timeout: float | None = None) -> None:
+        if self._thread is not None:
+            self._thread.join(timeout)
+
+    def _wait_for_subscribers(self) -> None:
+        n = self.wait_for_subscribers
+        if n <= 0:
+            return
+        deadline = time.monotonic() + self.wait_for_subscribers_timeout
+        while True:
+            counts = {t: pub.get_subscription_count() for t, pub in self._topic_pubs.items()}
+            short = {t: c for t, c in counts.items() if c < n}
+            if not short:
+                return
+            if self.playback.stopped:
+                raise _Stopped()
+            if time.monotonic() >= deadline:
+                topic, count = next(iter(short.items()))
+                raise SubscriberWaitTimeout(
+                    f"{topic}: {count} matched subscription(s) after "
+                    f"{self.wait_for_subscribers_timeout:g} s, waited for {n}")
+            self.playback.wait_for_stop(0.01)
+
+    def _run(self) -> None:
+        try:
+            self._wait_for_subscribers()
+            t0 = time.monotonic()
+            self.playback.run()
+            self.play_wall_s = time.monotonic() - t0
+            self._wait_acked()
+        except _Stopped:
+            pass
+        except SubscriberWaitTimeout as exc:
+            self.error = str(exc)
+            self.exit_code = 1
+        except Exception as exc:  # noqa: BLE001 - reported and turned into an exit code
+            self.error = f"playback failed: {type(exc).__name__}: {exc}"
+            self.exit_code = 1
+        finally:
+            self.playback.finished.set()
+            self.done.set()
+            try:
+                self._done_guard.trigger()
+            except Exception:  # noqa: BLE001 - node already destroyed
+                pass
+
+    def _wait_acked(self) -> None:
+        """``Publisher.wait_for_all_acked`` for every publisher, in slices so that a stop
+        (SIGINT/SIGTERM) ends the wait."""
+        from rclpy.duration import Duration
+        deadline = time.monotonic() + self.wait_acked_timeout
+        for topic, pub in self._topic_pubs.items():
+            while True:
+                left = deadline - time.monotonic()
+                if pub.wait_for_all_acked(Duration(nanoseconds=int(
+                        max(0.0, min(0.1, left)) * NS_PER_S))):
+                    break
+                if left <= 0 or self.playback.stopped:
+                    self.acked = False
+                    self.get_logger().warning(
+                        f"{topic}: not every subscriber acknowledged all messages"
+                        + ("" if self.playback.stopped else
+                           f" within {self.wait_acked_timeout:g} s"))
+                    return
+
+    def summary(self) -> str:
+        """What was published, per topic, and the publish-time jitter (several lines)."""
+        pb = self.playback
+        total = sum(pb.published.values())
+        lines = [f"{self.get_name()}: published {total} messages from {self.source.path} "
+                 f"in {self.play_wall_s:.3f} s (rate {pb.clock.rate:g}"
+                 f"{', stopped' if pb.stopped else ''})"]
+        for info in self.source.topics:
+            lines.append(f"  {info.name}: {pb.published.get(info.name, 0)}")
+        if self._clock_pub is not None:
+            lines.append(f"  /clock: {self.clock_published}")
+        lines.append(f"  publish-time jitter: {pb.jitter()}")
+        if self.publish_retries:
+            lines.append(f"  publishes retried after the keep-all history was full: "
+                         f"{self.publish_retries} (flow control, nothing lost)")
+        if not self.acked:
+            lines.append("  warning: not all messages were acknowledged by every subscriber")
+        return "\n".join(lines)
+
+
+class _Stopped(Exception):
+    pass
+
+
+# --------------------------------------------------------------------------- processes
+
+def run_player(node_kwargs: dict | None = None, *, args: list[str] | None = None,
+               source: PlaySource | None = None, out=None) -> int:
+    """Init rclpy, run a :class:`TracePlayer` to the end, shut down; returns the exit code.
+
+    Input errors propagate (the caller prints them). SIGINT/SIGTERM stop playback cleanly.
+    """
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
+
+    out = out or sys.stdout
+    sys.setswitchinterval(SWITCH_INTERVAL_S)
+    stop = threading.Event()
+    previous = {}
+
+    def on_signal(signum, frame):  # noqa: ARG001
+        stop.set()
+
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        previous[sig] = signal.signal(sig, on_signal)
+    context = rclpy.context.Context()
+    rclpy.init(args=args, context=context, signal_handler_options=SignalHandlerOptions.NO)
+    node = None
+    executor = None
+    try:
+        node = TracePlayer(source=source, context=context, **(node_kwargs or {}))
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        node.start()
+        while not node.done.is_set():
+            if stop.is_set():
+                node.stop()
+            # Few wake-ups: each spin_once is Python work competing with the play thread for
+            # the GIL. The play thread triggers a guard condition when it is done; a signal is
+            # seen within one timeout.
+            executor.spin_once(timeout_sec=0.25)
+        node.join()
+        print(node.summary(), file=out, flush=True)
+        if node.error:
+            print(f"{node.get_name()}: error: {node.error}", file=sys.stderr, flush=True)
+        return node.exit_code
+    finally:
+        if node is not None:
+            node.stop()
+            node.join(5.0)
+        if executor is not None:
+            executor.shutdown(timeout_sec=1.0)
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown(context=context)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+def _usage() -> str:
+    lines = ["usage: python -m arm_rostools.play --ros-args -p bag:=BAG [-p NAME:=VALUE ...]",
+             "", "Plays a bag directory, a bare .mcap or a .csv collective log like "
+             "`ros2 bag play`.", "", "parameters:"]
+    for name, (default, text) in TracePlayer.PARAMETERS.items():
+        lines.append(f"  {name:<31} {text} (default: {default!r})")
+    return "\n".join(lines)
+
+
+def _input_errors() -> tuple[type[BaseException], ...]:
+    return (RosToolsError, BagError)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Console entry: ``python -m arm_rostools.play --ros-args -p bag:=BAG [-p rate:=2.0 ...]``.
+
+    Exit codes: 0 played (or stopped by SIGINT/SIGTERM), 1 subscriber wait timed out or
+    playback failed, 2 bad input (one line on stderr).
+    """
+    argv = list(sys.argv if argv is None else argv)
+    user_args = argv[1:argv.index("--ros-args")] if "--ros-args" in argv else argv[1:]
+    if "-h" in user_args or "--help" in user_args:
+        print(_usage())
+        return 0
+    try:
+        return run_player(args=argv)
+    except _input_errors() as exc:
+        print(f"{DEFAULT_NODE_NAME}: error: {exc}", file=sys.stderr, flush=True)
+        return 2
+    except KeyboardInterrupt:
+        return 0
+
