@@ -28,16 +28,25 @@ def _kinematics(bag: Path) -> dict[int, np.ndarray]:
     return out
 
 
+def _payloads(bag: Path, topics) -> dict[str, list[bytes]]:
+    """Serialized messages per topic, in bag (log time) order."""
+    out: dict[str, list[bytes]] = {t: [] for t in topics}
+    for m in BagReader(bag).messages(list(topics)):
+        out[m.topic].append(bytes(m.data))
+    return out
+
+
 @pytest.fixture(scope="module")
 def batch(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("live")
     log = short_log(tmp, 300)  # 3 s at 100 Hz -> 2991 samples at 1 kHz
-    return log, _kinematics(process(log, tmp / "batch").output)
+    out = process(log, tmp / "batch").output
+    return log, _kinematics(out), out
 
 
 @pytest.mark.parametrize("rate", [1.0, 1000.0])  # real time, and unthrottled
 def test_live_graph_records_every_sample_and_equals_the_batch_path(batch, tmp_path, rate):
-    log, expected = batch
+    log, expected, batch_bag = batch
     summary = run(log, tmp_path / "live", rate=rate)
     assert not summary.problems, summary.text()
     assert summary.per_sample == ["/inceptor/collective", "/arm/joint_states",
@@ -47,7 +56,10 @@ def test_live_graph_records_every_sample_and_equals_the_batch_path(batch, tmp_pa
     got = _kinematics(summary.output)
     assert got.keys() == expected.keys()
     worst = max(float(np.max(np.abs(got[k] - expected[k]))) for k in got)
-    assert worst <= 1e-12, worst
+    assert worst == 0.0, worst
+    # stronger: the live nodes publish the very bytes the batch path writes
+    assert _payloads(summary.output, summary.per_sample) == _payloads(batch_bag,
+                                                                      summary.per_sample)
     assert verify(summary.output).ok
     _decodes_in_rosbags(summary.output)
 

@@ -38,7 +38,7 @@ class StageEntry:
 
     Attributes:
         stage: ``"package.module:StageClass"`` of the stage.
-        node: How its node process starts, as :class:`arm_rostools.launcher.NodeSpec` fields
+        node: How its node process starts, as :class:`arm_rostools.launch.NodeSpec` fields
             (``{"module": "arm_ik.node"}``; default: the generic ``arm_pipeline.node`` runner
             with the stage path).
         parameters: Fixed parameter values of this entry (run settings override them).
@@ -111,12 +111,20 @@ class Pipeline:
                     if t not in out]
         return out
 
+    def contract(self, topic: str) -> topics.TopicContract:
+        """The contract of a topic of this pipeline (shared, or declared by its stage)."""
+        for entry in self.entries:
+            st = entry.stage_type
+            if topic in (st.input_topic, *st.output_topics):
+                return st.contract_of(topic)
+        return topics.contract(topic)
+
     def per_sample_topics(self) -> list[str]:
         """Topics with one message per input sample: a run that lost one has failed."""
-        return [t for t in self.topics() if topics.contract(t).per_sample]
+        return [t for t in self.topics() if self.contract(t).per_sample]
 
     def type_name(self, topic: str) -> str:
-        return topics.contract(topic).type_name
+        return self.contract(topic).type_name
 
     def build(self, settings: Mapping[str, Any]) -> list[SampleStage]:
         return [entry.build(settings) for entry in self.entries]

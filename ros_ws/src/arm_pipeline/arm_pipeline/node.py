@@ -29,7 +29,7 @@ from arm_rostools.msgtypes import message_class
 from . import qos
 from .errors import PipelineError
 from .stage import SampleStage
-from .topics import DIAGNOSTICS, contract
+from .topics import DIAGNOSTICS
 
 EXIT_OK = 0
 EXIT_SAMPLE_FAILED = 1
@@ -60,18 +60,20 @@ class StageNode(Node):
         self.stage = stage_type.from_parameters(**values)
         self._sample_errors = stage_type.sample_errors()
         profile = qos.rclpy_profile(depth)
-        self.pubs = {topic: self.create_publisher(message_class(contract(topic).type_name),
-                                                  topic, profile)
+        self.pubs = {topic: self.create_publisher(self._message_type(topic), topic, profile)
                      for topic in dict.fromkeys((*stage_type.output_topics, DIAGNOSTICS))}
         self.sent = dict.fromkeys(self.pubs, 0)
         self.failed: BaseException | None = None
         self._reported = 0
         self.create_timer(self.PROGRESS_PERIOD, self._report_progress)
-        input_type = message_class(contract(stage_type.input_topic).type_name)
-        self.sub = self.create_subscription(input_type, stage_type.input_topic, self._on_input,
-                                            profile, raw=True)
+        self.sub = self.create_subscription(self._message_type(stage_type.input_topic),
+                                            stage_type.input_topic, self._on_input, profile,
+                                            raw=True)
         self.get_logger().info(f"{stage_type.name} ready: {self.stage.hardware_id}, "
                                f"queue depth {depth}")
+
+    def _message_type(self, topic: str) -> type:
+        return message_class(self.stage.contract_of(topic).type_name)
 
     def _on_input(self, data: bytes) -> None:
         """Process the message, then the ones already queued behind it (in order)."""

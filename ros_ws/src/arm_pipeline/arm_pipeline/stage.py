@@ -27,7 +27,8 @@ from arm_rostools import cdr
 
 from . import diagnostics as diag
 from .errors import MessageContractError, PipelineError, SampleTimeError, StageConfigError
-from .topics import DIAGNOSTICS, contract
+from . import topics
+from .topics import DIAGNOSTICS, TopicContract
 
 #: What :meth:`SampleStage.process` returns: ``(topic, serialized message)`` pairs, in order.
 Outputs = list[tuple[str, bytes]]
@@ -115,6 +116,9 @@ class SampleStage(ABC):
         Config: Its parameter dataclass (a :class:`StageConfig`).
         errors: Exception types meaning "this sample cannot be processed" besides
             :class:`~arm_pipeline.errors.PipelineError` (e.g. model errors).
+        contracts: Contracts of topics that are not pipeline topics (a stage under test, a
+            plug-in's private output); the pipeline's own live in :mod:`arm_pipeline.topics`
+            and cannot be redefined here.
     """
 
     name: ClassVar[str]
@@ -123,10 +127,11 @@ class SampleStage(ABC):
     output_topics: ClassVar[tuple[str, ...]]
     Config: ClassVar[type] = StageConfig
     errors: ClassVar[tuple[type[BaseException], ...]] = ()
+    contracts: ClassVar[tuple[TopicContract, ...]] = ()
 
     def __init__(self, config: StageConfig) -> None:
         for topic in (self.input_topic, *self.output_topics):
-            contract(topic)  # every topic a stage touches has a contract
+            self.contract_of(topic)  # every topic a stage touches has a contract
         self.config = config
         self.stats = StageStats()
         self.hardware_id = self.name
@@ -139,6 +144,17 @@ class SampleStage(ABC):
     def from_parameters(cls, **values: Any) -> "SampleStage":
         """The stage built from parameter values (names and types of ``Config``)."""
         return cls(config_from_parameters(cls.Config, values))
+
+    @classmethod
+    def contract_of(cls, topic: str) -> TopicContract:
+        """The contract of a topic this stage reads or writes."""
+        own = {c.name: c for c in cls.contracts}
+        if topic in own:
+            if topic in topics.CONTRACTS:
+                raise StageConfigError(f"stage '{cls.name}' redefines the contract of the "
+                                       f"pipeline topic {topic}")
+            return own[topic]
+        return topics.contract(topic)
 
     @classmethod
     def sample_errors(cls) -> tuple[type[BaseException], ...]:

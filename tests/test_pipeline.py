@@ -1,0 +1,85 @@
+"""The pipeline description: a stage added through it alone runs in the batch path and in the
+live graph (no edit to arm_bringup.batch or arm_bringup.live), and a broken description is
+refused before anything runs."""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from pathlib import Path
+
+import pytest
+
+from arm_bringup.batch import process
+from arm_bringup.live import run
+from arm_bringup.stages import PIPELINE, Pipeline, PipelineDescriptionError, StageEntry
+from arm_rostools.bags import BagReader, verify
+
+from conftest import short_log
+
+HELPERS = Path(__file__).parent / "ros_helpers"
+PASSTHROUGH = "/test/passthrough"
+
+
+@pytest.fixture
+def extended(monkeypatch):
+    """PIPELINE plus the pass-through stage of tests/ros_helpers (importable here and, via
+    PYTHONPATH, in its node process)."""
+    monkeypatch.syspath_prepend(str(HELPERS))
+    path = os.pathsep.join([str(HELPERS), os.environ.get("PYTHONPATH", "")]).rstrip(os.pathsep)
+    entry = StageEntry("passthrough_stage:PassThroughStage",
+                       node={"module": "arm_pipeline.node",
+                             "args": ["passthrough_stage:PassThroughStage"],
+                             "env": {"PYTHONPATH": path}})
+    return PIPELINE.extended(entry)
+
+
+def _payloads(bag: Path, topics) -> dict[str, list[bytes]]:
+    out: dict[str, list[bytes]] = {t: [] for t in topics}
+    for m in BagReader(bag).messages(list(topics)):
+        out[m.topic].append(bytes(m.data))
+    return out
+
+
+def test_the_description_derives_topics_checks_and_errors(extended):
+    assert extended.stage_names == ["arm_ik", "passthrough"]
+    assert extended.topics() == ["/inceptor/collective", "/arm/joint_states",
+                                 "/arm/joint_kinematics", "/arm/muscles/markers",
+                                 "/diagnostics", PASSTHROUGH]
+    assert extended.per_sample_topics() == ["/inceptor/collective", "/arm/joint_states",
+                                            "/arm/joint_kinematics", PASSTHROUGH]
+    assert extended.type_name(PASSTHROUGH) == "trajectory_msgs/msg/JointTrajectory"
+    assert PIPELINE.topics() == extended.topics()[:-1]  # the default is untouched
+
+
+def test_a_stage_whose_input_nobody_produces_is_refused(extended):
+    with pytest.raises(PipelineDescriptionError, match="reads /arm/joint_kinematics, which "
+                                                       "no earlier stage produces"):
+        Pipeline((extended.entries[1],))
+    with pytest.raises(PipelineDescriptionError, match="not unique"):
+        PIPELINE.extended(PIPELINE.entries[0])
+
+
+def test_settings_reach_only_the_stages_that_have_them(extended):
+    ik, passthrough = extended.entries
+    settings = {"preset": "ectomorph", "cockpit": "collective"}
+    assert ik.parameters_for(settings) == settings
+    assert passthrough.parameters_for(settings) == {}
+    assert ik.build(settings).config.preset == "ectomorph"
+
+
+def test_an_added_stage_runs_in_the_batch_and_the_live_path(extended, tmp_path):
+    log = short_log(tmp_path, 100)  # 1 s at 100 Hz -> 991 samples at 1 kHz
+    batch = process(log, tmp_path / "batch", pipeline=extended)
+    n = batch.counts["/inceptor/collective"]
+    assert n == 991 and batch.counts[PASSTHROUGH] == n
+    b = _payloads(batch.output, extended.per_sample_topics())
+    assert b[PASSTHROUGH] == b["/arm/joint_kinematics"]  # passed through unchanged
+    assert [s.name for s in batch.stages] == ["arm_ik", "passthrough"]
+    assert dataclasses.astuple(batch.stage("passthrough").stats) == (n, n, 0)
+
+    live = run(log, tmp_path / "live", rate=1000.0, pipeline=extended)
+    assert not live.problems, live.text()
+    assert live.counts[PASSTHROUGH] == n and PASSTHROUGH in live.text()
+    assert _payloads(live.output, extended.per_sample_topics()) == b
+    assert verify(live.output).ok and verify(batch.output).ok
