@@ -44,6 +44,10 @@ class VerifyReport:
         return "\n".join(lines)
 
 
+def _count(names: list[str]) -> int:
+    return len(set(names))
+
+
 def _listing(names: list[str], limit: int = 8) -> str:
     names = list(dict.fromkeys(names))
     more = f", ... ({len(names) - limit} more)" if len(names) > limit else ""
@@ -93,14 +97,15 @@ def verify(path: str | os.PathLike, *, max_problems: int = 50) -> VerifyReport:
         if not summary.chunk_indexes and summary.statistics.message_count:
             problem(f"{f.path.name}: not chunked/indexed (no chunk indexes)")
     if lacking["topic_type_hash"]:
-        notes.append(f"no topic_type_hash on {len(lacking['topic_type_hash'])} channel(s) "
-                     f"(rosbag2 writes it since Iron): {_listing(lacking['topic_type_hash'])}")
+        notes.append(f"no topic_type_hash on the channels of {_count(lacking['topic_type_hash'])} "
+                     f"topic(s) (rosbag2 writes it since Iron): "
+                     f"{_listing(lacking['topic_type_hash'])}")
     if lacking["offered_qos_profiles"]:
         notes.append(f"no offered_qos_profiles on channel(s) "
                      f"{_listing(lacking['offered_qos_profiles'])}: replay offers the default")
     if old_qos:
-        notes.append(f"offered_qos_profiles with integer policies (rosbag2 before Jazzy) on "
-                     f"{len(old_qos)} channel(s): {_listing(old_qos)}")
+        notes.append(f"channel offered_qos_profiles with integer policies (rosbag2 before "
+                     f"Jazzy) for {_count(old_qos)} topic(s): {_listing(old_qos)}")
     if no_record:
         notes.append(f"no rosbag2 serialized_metadata record in {_listing(no_record)} "
                      f"(rosbag2 writes it since 0.24/Jazzy)")
