@@ -9,15 +9,11 @@
   <license>Apache-2.0</license>
 
   <exec_depend>arm_model</exec_depend>
+  <exec_depend>arm_rostools</exec_depend>
+  <exec_depend>arm_pipeline</exec_depend>
+  <exec_depend>arm_ik</exec_depend>
   <exec_depend>arm_dynamics</exec_depend>
-  <exec_depend>rclpy</exec_depend>
-  <exec_depend>std_msgs</exec_depend>
-  <exec_depend>std_srvs</exec_depend>
-  <exec_depend>sensor_msgs</exec_depend>
-  <exec_depend>trajectory_msgs</exec_depend>
-  <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
-  <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>

@@ -9,11 +9,7 @@
   <license>Apache-2.0</license>
 
   <exec_depend>arm_model</exec_depend>
-  <exec_depend>rclpy</exec_depend>
-  <exec_depend>sensor_msgs</exec_depend>
-  <exec_depend>trajectory_msgs</exec_depend>
-  <exec_depend>visualization_msgs</exec_depend>
-  <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>arm_pipeline</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
 
   <test_depend>python3-pytest</test_depend>

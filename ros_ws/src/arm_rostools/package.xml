@@ -11,10 +11,14 @@
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
-  <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>rosidl_parser</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-mcap</exec_depend>
+  <exec_depend>python3-mcap-ros2</exec_depend>
+  <exec_depend>python3-zstandard</exec_depend>
+  <exec_depend>python3-lz4</exec_depend>
+  <exec_depend>python3-pytest</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 
