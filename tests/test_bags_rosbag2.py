@@ -80,7 +80,8 @@ def test_v4_talker_reads_decodes_and_verifies_with_notes_only():
     assert report.topics == {"/topic": 10, "/rosout": 10, "/parameter_events": 0}
     text = "\n".join(report.notes)
     for needle in ("version 4 has no 'files'", "version 4 has no 'custom_data'",
-                   "version 4 has no 'ros_distro'", "no topic_type_hash on the channels of 3 topic(s)",
+                   "version 4 has no 'ros_distro'",
+                   "no topic_type_hash on the channels of 3 topic(s)",
                    "'type_description_hash' for 3 topic(s)", "integer policies"):
         assert needle in text, (needle, report.notes)
 
@@ -517,7 +518,8 @@ def test_qos_forms_of_every_version():
     # Foxy-era "infinite" (Fast DDS, Connext) read as RMW_DURATION_INFINITE (jazzy qos.cpp)
     foxy = QOS_V8.replace("deadline:\n    sec: 0\n    nsec: 0",
                           "deadline:\n    sec: 2147483647\n    nsec: 4294967295").replace(
-        "lifespan:\n    sec: 0\n    nsec: 0", "lifespan:\n    sec: 2147483647\n    nsec: 2147483647")
+        "lifespan:\n    sec: 0\n    nsec: 0",
+        "lifespan:\n    sec: 2147483647\n    nsec: 2147483647")
     (p,) = qos_mod.parse_profiles(foxy)
     assert p["deadline"] == p["lifespan"] == qos_mod.INFINITE
     assert qos_mod.parse_profiles(QOS_V8.replace("history: 1", "history: 3"))[0]["history"] \

@@ -124,10 +124,11 @@ class BagReader:
             self.metadata = meta_mod.load(self.path)
             mode = self.metadata["compression_mode"]
             if mode.lower() in ("file", "message"):
+                codec = self.metadata["compression_format"]
                 raise BagCorruptError(self.path / meta_mod.METADATA_FILE,
-                                      f"{mode}-compressed bag ({self.metadata['compression_format']}"
-                                      ") is not supported: decompress the files and remove "
-                                      "compression_mode/compression_format from metadata.yaml")
+                                      f"{mode}-compressed bag ({codec}) is not supported: "
+                                      "decompress the files and remove compression_mode/"
+                                      "compression_format from metadata.yaml")
             self._files = [_open_mcap(p, self.path) for p in _file_paths(self.path,
                                                                          self.metadata)]
         elif self.path.exists():
