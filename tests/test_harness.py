@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 from sensor_msgs.msg import JointState
 
-from arm_rostools.launcher import Graph, NodeSpec
+from arm_rostools.launch import Graph, NodeSpec
 from arm_rostools.testing import (GraphFailed, HarnessError, Topic, WaitTimeout, graph_fixture,
                                  launch_graph)
 
@@ -37,11 +37,24 @@ def gone(pid: int) -> bool:
 
 def eventually(get, expected, timeout=15.0):
     """Node names behind endpoints are discovered after the endpoints (sometimes ~3 s later,
-    see arm_rostools.inspect_tools.DEFAULT_SPIN_TIME): poll for them."""
+    see arm_rostools.inspect.probe.DEFAULT_SPIN_TIME) and no event announces them: poll."""
     deadline = time.monotonic() + timeout
     while (value := get()) != expected and time.monotonic() < deadline:
         time.sleep(0.05)
     assert value == expected
+
+
+def test_message_types_are_classes_or_names():
+    """One lookup (arm_rostools.msgtypes) behind the harness; a bad name is a ValueError."""
+    from arm_rostools.testing.collector import message_type
+
+    assert message_type(JointState) is JointState
+    assert message_type("sensor_msgs/msg/JointState") is JointState
+    assert message_type("sensor_msgs/JointState") is JointState
+    with pytest.raises(ValueError, match="'no_such_pkg/msg/X' is not installed"):
+        message_type("no_such_pkg/msg/X")
+    with pytest.raises(ValueError, match="malformed message type 'JointState'"):
+        message_type("JointState")
 
 
 def assert_talker_messages(msgs, token):
@@ -132,10 +145,12 @@ def test_teardown_happens_when_the_test_body_fails():
 
 
 def test_topic_that_never_appears_times_out_naming_it():
-    with pytest.raises(WaitTimeout) as info:
-        with launch_graph(talker_relay("t"), wait_for_topics=[(JS, JointState), "/never/there"],
-                          timeout=4):
-            pass
+    # the talker's topic is waited for first, with a generous timeout: the short one below
+    # then only ever runs out on the missing topic, however slowly the nodes start
+    with launch_graph(talker_relay("t"), wait_for_topics=[(JS, JointState)], timeout=60) as g:
+        with pytest.raises(WaitTimeout) as info:
+            g.wait_for_topics([(JS, JointState), "/never/there"], timeout=2)
+    assert g.processes_alive() == []
     message = str(info.value)
     assert "'/never/there': no publisher" in message
     assert "/test/joint_states" in message  # the topics that were seen are listed
@@ -162,14 +177,20 @@ def test_a_node_dying_during_the_wait_fails_fast_naming_it():
 
 
 def test_a_node_dying_during_the_test_aborts_waits():
+    from std_msgs.msg import String
+
     graph = Graph(name="dies-later", nodes=[
         NodeSpec("talker", script=str(HELPERS / "token_talker.py")),
+        # crashes when the test tells it to (not after a delay that start-up could outlast)
         NodeSpec("crasher", script=str(HELPERS / "crasher.py"),
-                 parameters={"crash_after": 2.0}),
+                 parameters={"trigger_topic": "/test/crash", "crash_after": 0.0}),
     ])
     with launch_graph(graph, wait_for_topics=["/test/crasher", (JS, JointState)], timeout=60,
                       require_subscribers=False, check_exit=False) as g:
         assert g.collector.wait_for("/test/crasher", 1, timeout=30)[0].data == "alive"
+        # the collector's own spin thread publishes the trigger until the crasher has it
+        trigger = g.collector.node.create_publisher(String, "/test/crash", 10)
+        g.collector.node.create_timer(0.05, lambda: trigger.publish(String(data="now")))
         with pytest.raises(GraphFailed, match="node 'crasher' died unexpectedly"):
             g.collector.wait_for(JS, count=10**9, timeout=120)  # ended by the crash
         assert g.result.failed_node == "crasher"
@@ -239,11 +260,11 @@ def player_recorder_run(tmp: Path, run: int) -> dict:
     graph = Graph(name=f"replay-{run}", nodes=[
         # waits until the recorder and the collector are matched, plays at rate 1, exits 0:
         # the end of the graph
-        NodeSpec("player", module="arm_rostools.player", on_exit="shutdown",
+        NodeSpec("player", module="arm_rostools.play", on_exit="shutdown",
                  parameters={"bag": str(tmp / f"in_{run}"), "wait_for_subscribers": 2,
                              "wait_for_subscribers_timeout": 60.0}),
         # the recorder's command line takes no --ros-args: keep its own node name
-        NodeSpec("recorder", module="arm_rostools.recorder", rename=False,
+        NodeSpec("recorder", module="arm_rostools.record", rename=False,
                  args=[COLLECTIVE, "-o", str(tmp / f"out_{run}")]),
     ])
     with launch_graph(graph, [Topic(COLLECTIVE, JointTrajectory, raw=True)], timeout=60) as g:

@@ -11,9 +11,9 @@ import yaml
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
 
-from arm_rostools import inspect_tools as it
+from arm_rostools import inspect as it
 from arm_rostools.errors import InspectError, RosToolsError, TopicNotFoundError
-from arm_rostools.launcher import Graph, NodeSpec
+from arm_rostools.launch import Graph, NodeSpec
 from arm_rostools.testing import Topic, graph_fixture
 
 HELPERS = Path(__file__).parent / "ros_helpers"
@@ -261,13 +261,17 @@ def test_cli_joins_the_domain_from_the_environment(graph):
 def test_register_adds_topic_and_node_commands():
     import argparse
 
+    from arm_rostools.cli import node as cli_node
     from arm_rostools.cli import topic as cli_topic
 
     parser = argparse.ArgumentParser(prog="arm")
-    cli_topic.register(parser.add_subparsers(dest="command"))
+    sub = parser.add_subparsers(dest="command")
+    cli_topic.register(sub)
+    cli_node.register(sub)
     args = parser.parse_args(["topic", "echo", "/x", "--once", "--field", "a.b"])
     assert args.func is cli_topic.cmd_topic_echo and args.once and args.field == "a.b"
     args = parser.parse_args(["topic", "hz", "/x", "--window", "10"])
     assert args.func is cli_topic.cmd_topic_hz and args.window == 10
     assert parser.parse_args(["topic", "list", "-t"]).show_types
-    assert parser.parse_args(["node", "list"]).func is cli_topic.cmd_node_list
+    assert parser.parse_args(["node", "list"]).func is cli_node.cmd_node_list
+    assert parser.parse_args(["node", "list", "--spin-time", "1"]).spin_time == 1.0

@@ -304,13 +304,17 @@ def test_node_environment_is_isolated_and_extended(tmp_path):
 
 def test_crashing_ros_node_stops_the_graph_and_is_named():
     """A ROS node dies with exit code 3: launch() returns non-zero naming it, the talker is
-    stopped (by SIGINT, cleanly) and no process is left."""
+    stopped (by SIGINT, cleanly) and no process is left. The crasher crashes 0.5 s after the
+    talker's first message reached it, so the talker is running (spinning, its start line
+    printed) however slowly the processes start."""
     sink = Sink()
     graph = Graph(name="crashy", nodes=[
         NodeSpec("talker", script=str(HELPERS / "token_talker.py"),
                  parameters={"token": "t", "rate_hz": 20.0}),
         NodeSpec("crasher", script=str(HELPERS / "crasher.py"),
-                 parameters={"crash_after": 1.0, "exit_code": 3}),
+                 parameters={"crash_after": 0.5, "exit_code": 3,
+                             "trigger_topic": "/test/joint_states",
+                             "trigger_type": "sensor_msgs/msg/JointState"}),
     ])
     rc = launch(graph, sink=sink)
     assert rc == EXIT_NODE_FAILED

@@ -1,4 +1,4 @@
-"""`arm topic list|echo|hz` and `arm node list`: inspect a running graph, like ros2cli.
+"""`arm topic list|echo|hz`: inspect the topics of a running graph, like ``ros2 topic``.
 
 They join the ROS domain of ``ROS_DOMAIN_ID`` in the environment (the id `arm run` and
 `arm launch` print) with localhost discovery::
@@ -6,21 +6,21 @@ They join the ROS domain of ``ROS_DOMAIN_ID`` in the environment (the id `arm ru
     ROS_DOMAIN_ID=37 arm topic list -t
     ROS_DOMAIN_ID=37 arm topic echo /arm/joint_states --once --field position
     ROS_DOMAIN_ID=37 arm topic hz /inceptor/collective --window 1000
-    ROS_DOMAIN_ID=37 arm node list
 
 A topic not seen within ``--timeout`` seconds raises
-:class:`arm_bringup.errors.TopicNotFoundError` (one line, exit status 2 from `arm`).
-See :mod:`arm_rostools.inspect_tools` for the output formats.
+:class:`arm_rostools.errors.TopicNotFoundError` (one line, exit status 2 from `arm`).
+Output formats: ``docs/rostools/inspect.md``; `arm node list` is :mod:`.node`.
 """
 
 from __future__ import annotations
 
 import argparse
 
-from .. import inspect_tools as it
+from .. import inspect as it
 
 
-def _positive_int(text: str) -> int:
+def positive_int(text: str) -> int:
+    """argparse type: an integer > 0 (a message count, a window)."""
     try:
         value = int(text)
     except ValueError:
@@ -30,7 +30,8 @@ def _positive_int(text: str) -> int:
     return value
 
 
-def _non_negative_int(text: str) -> int:
+def non_negative_int(text: str) -> int:
+    """argparse type: an integer >= 0 (a truncation length)."""
     try:
         value = int(text)
     except ValueError:
@@ -40,7 +41,8 @@ def _non_negative_int(text: str) -> int:
     return value
 
 
-def _seconds(text: str) -> float:
+def seconds(text: str) -> float:
+    """argparse type: a duration in seconds >= 0 (shared with :mod:`.node`)."""
     try:
         value = float(text)
     except ValueError:
@@ -51,7 +53,7 @@ def _seconds(text: str) -> float:
 
 
 def register(subparsers) -> None:
-    """Add `topic` (list, echo, hz) and `node` (list) to ``subparsers``."""
+    """Add `topic` (list, echo, hz) to ``subparsers``."""
     topic = subparsers.add_parser(
         "topic", help="inspect topics of a running graph (domain: $ROS_DOMAIN_ID)",
         description="Inspect the topics of the ROS domain given by ROS_DOMAIN_ID (localhost "
@@ -64,7 +66,7 @@ def register(subparsers) -> None:
     ls.add_argument("-c", "--count-topics", action="store_true", help="only print how many")
     ls.add_argument("--include-hidden-topics", action="store_true",
                     help="also list hidden topics (a name component starting with _)")
-    ls.add_argument("--spin-time", type=_seconds, default=it.DEFAULT_SPIN_TIME, metavar="S",
+    ls.add_argument("--spin-time", type=seconds, default=it.DEFAULT_SPIN_TIME, metavar="S",
                     help=f"discovery time before printing (default {it.DEFAULT_SPIN_TIME:g} s: "
                          "localhost discovery sometimes needs up to ~3 s to find every node)")
     ls.set_defaults(func=cmd_topic_list)
@@ -73,19 +75,19 @@ def register(subparsers) -> None:
                            description="Print each message of TOPIC as YAML followed by ---.")
     echo.add_argument("topic", metavar="TOPIC")
     echo.add_argument("--once", action="store_true", help="print one message and exit")
-    echo.add_argument("--count", type=_positive_int, default=None, metavar="N",
+    echo.add_argument("--count", type=positive_int, default=None, metavar="N",
                       help="print N messages and exit")
     echo.add_argument("--field", default=None, metavar="F",
                       help="print only this field, e.g. header.stamp or position.0")
     echo.add_argument("-f", "--full-length", action="store_true",
                       help="do not truncate long sequences and strings")
-    echo.add_argument("-l", "--truncate-length", type=_non_negative_int,
+    echo.add_argument("-l", "--truncate-length", type=non_negative_int,
                       default=it.DEFAULT_TRUNCATE_LENGTH, metavar="L",
                       help=f"truncate sequences/strings longer than L "
                            f"(default {it.DEFAULT_TRUNCATE_LENGTH})")
     echo.add_argument("--no-arr", action="store_true", help="do not print sequence contents")
     echo.add_argument("--no-str", action="store_true", help="do not print string contents")
-    echo.add_argument("--timeout", type=_seconds, default=it.DEFAULT_TOPIC_TIMEOUT,
+    echo.add_argument("--timeout", type=seconds, default=it.DEFAULT_TOPIC_TIMEOUT,
                       metavar="S", help=f"error if no publisher is seen within S seconds "
                                         f"(default {it.DEFAULT_TOPIC_TIMEOUT:g})")
     echo.set_defaults(func=cmd_topic_echo)
@@ -94,29 +96,15 @@ def register(subparsers) -> None:
                          description="Print the average receive rate of TOPIC once per second "
                                      "(min/max/std dev of the intervals over the window).")
     hz.add_argument("topic", metavar="TOPIC")
-    hz.add_argument("-w", "--window", type=_positive_int, default=it.DEFAULT_WINDOW_SIZE,
+    hz.add_argument("-w", "--window", type=positive_int, default=it.DEFAULT_WINDOW_SIZE,
                     metavar="N", help=f"window size in messages (default "
                                       f"{it.DEFAULT_WINDOW_SIZE})")
-    hz.add_argument("--duration", type=_seconds, default=None, metavar="S",
+    hz.add_argument("--duration", type=seconds, default=None, metavar="S",
                     help="stop after S seconds (default: until Ctrl-C)")
-    hz.add_argument("--timeout", type=_seconds, default=it.DEFAULT_TOPIC_TIMEOUT,
+    hz.add_argument("--timeout", type=seconds, default=it.DEFAULT_TOPIC_TIMEOUT,
                     metavar="S", help=f"error if no publisher is seen within S seconds "
                                       f"(default {it.DEFAULT_TOPIC_TIMEOUT:g})")
     hz.set_defaults(func=cmd_topic_hz)
-
-    node = subparsers.add_parser(
-        "node", help="inspect nodes of a running graph (domain: $ROS_DOMAIN_ID)",
-        description="Inspect the nodes of the ROS domain given by ROS_DOMAIN_ID, like "
-                    "`ros2 node`.")
-    nsub = node.add_subparsers(dest="node_command", required=True, metavar="VERB",
-                               parser_class=type(node))
-    nl = nsub.add_parser("list", help="list nodes", description="Print the node names.")
-    nl.add_argument("-a", "--all", action="store_true", help="also list hidden nodes")
-    nl.add_argument("-c", "--count-nodes", action="store_true", help="only print how many")
-    nl.add_argument("--spin-time", type=_seconds, default=it.DEFAULT_SPIN_TIME, metavar="S",
-                    help=f"discovery time before printing (default {it.DEFAULT_SPIN_TIME:g} s: "
-                         "localhost discovery sometimes needs up to ~3 s to find every node)")
-    nl.set_defaults(func=cmd_node_list)
 
 
 def cmd_topic_list(args: argparse.Namespace) -> int:
@@ -135,9 +123,4 @@ def cmd_topic_echo(args: argparse.Namespace) -> int:
 
 def cmd_topic_hz(args: argparse.Namespace) -> int:
     it.topic_hz(args.topic, window=args.window, timeout=args.timeout, duration=args.duration)
-    return 0
-
-
-def cmd_node_list(args: argparse.Namespace) -> int:
-    it.node_list(count=args.count_nodes, include_hidden=args.all, spin_time=args.spin_time)
     return 0

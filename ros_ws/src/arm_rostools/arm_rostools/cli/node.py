@@ -1,0 +1,40 @@
+"""`arm node list`: the nodes of a running graph, like ``ros2 node list``.
+
+It joins the ROS domain of ``ROS_DOMAIN_ID`` in the environment (the id `arm run` and
+`arm launch` print) with localhost discovery::
+
+    ROS_DOMAIN_ID=37 arm node list
+
+Hidden nodes (a name starting with ``_``, such as the probe's own) are listed only with
+``--all``. Output format: ``docs/rostools/inspect.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from .. import inspect as it
+from .topic import seconds
+
+
+def register(subparsers) -> None:
+    """Add `node` (list) to ``subparsers``."""
+    node = subparsers.add_parser(
+        "node", help="inspect nodes of a running graph (domain: $ROS_DOMAIN_ID)",
+        description="Inspect the nodes of the ROS domain given by ROS_DOMAIN_ID, like "
+                    "`ros2 node`.")
+    nsub = node.add_subparsers(dest="node_command", required=True, metavar="VERB",
+                               parser_class=type(node))
+    nl = nsub.add_parser("list", help="list nodes", description="Print the node names.")
+    nl.add_argument("-a", "--all", action="store_true", help="also list hidden nodes")
+    nl.add_argument("-c", "--count-nodes", action="store_true", help="only print how many")
+    nl.add_argument("--spin-time", type=seconds, default=it.DEFAULT_SPIN_TIME, metavar="S",
+                    help=f"discovery time before printing (default {it.DEFAULT_SPIN_TIME:g} s: "
+                         "localhost discovery sometimes needs up to ~3 s to find every node)")
+    nl.set_defaults(func=cmd_node_list)
+
+
+def cmd_node_list(args: argparse.Namespace) -> int:
+    """Print the node names of the domain (or their number with -c)."""
+    it.node_list(count=args.count_nodes, include_hidden=args.all, spin_time=args.spin_time)
+    return 0

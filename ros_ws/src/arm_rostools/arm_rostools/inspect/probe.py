@@ -1,0 +1,148 @@
+"""Joining a ROS domain to look at it: :class:`GraphProbe`, a hidden node in its own context.
+
+Every inspection command joins with its own rclpy context and a node named ``_arm_cli_<pid>``
+(hidden, and left out of the listings like ros2cli's own node). The domain defaults to
+``ROS_DOMAIN_ID`` from the environment (0 if unset); discovery is localhost-only, as in every
+graph this project starts.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from typing import Any
+
+from ..errors import InspectError, MessageTypeError, TopicNotFoundError
+from ..msgtypes import message_class
+
+#: Discovery time of `topic list` / `node list`. Measured with the Fast DDS wheels and
+#: localhost discovery on the project machines (90 fresh probes against a running graph): a
+#: new participant finds most others within 0.5 s, but about one time in three it finds one of
+#: them only 2-3.1 s later (a lost first exchange is repaired at the next 3 s period).
+DEFAULT_SPIN_TIME = 3.5
+
+
+def domain_from_env() -> int:
+    """``ROS_DOMAIN_ID`` from the environment (0 if unset), validated."""
+    text = os.environ.get("ROS_DOMAIN_ID", "").strip()
+    if not text:
+        return 0
+    try:
+        value = int(text)
+    except ValueError:
+        raise InspectError(f"ROS_DOMAIN_ID={text!r} is not an integer") from None
+    if not 0 <= value <= 232:
+        raise InspectError(f"ROS_DOMAIN_ID={value} is out of the valid range 0..232")
+    return value
+
+
+def is_hidden_name(name: str) -> bool:
+    """A topic/node name is hidden if any of its components starts with ``_``."""
+    return any(part.startswith("_") for part in name.split("/") if part)
+
+
+class GraphProbe:
+    """A hidden node in its own context, joined to ``domain_id`` (default: from the env)."""
+
+    def __init__(self, domain_id: int | None = None) -> None:
+        import rclpy
+        from rclpy.context import Context
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.signals import SignalHandlerOptions
+
+        self.domain_id = domain_from_env() if domain_id is None else int(domain_id)
+        os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+        os.environ.pop("ROS_STATIC_PEERS", None)
+        self.context = Context()
+        rclpy.init(context=self.context, domain_id=self.domain_id,
+                   signal_handler_options=SignalHandlerOptions.NO)
+        try:
+            self.node = rclpy.create_node(f"_arm_cli_{os.getpid()}", context=self.context,
+                                          start_parameter_services=False, enable_rosout=False)
+            self.executor = SingleThreadedExecutor(context=self.context)
+            self.executor.add_node(self.node)
+        except BaseException:
+            self.context.try_shutdown()
+            raise
+
+    # graph queries
+    def topics(self, include_hidden: bool = False) -> list[tuple[str, list[str]]]:
+        return sorted((n, sorted(t)) for n, t in self.node.get_topic_names_and_types()
+                      if include_hidden or not is_hidden_name(n))
+
+    def nodes(self, include_hidden: bool = False) -> list[str]:
+        own = (self.node.get_name(), self.node.get_namespace())
+        names = []
+        for name, ns in self.node.get_node_names_and_namespaces():
+            if (name, ns) == own or (not include_hidden and name.startswith("_")):
+                continue
+            names.append(ns + ("" if ns.endswith("/") else "/") + name)
+        return sorted(names)
+
+    def settle(self, spin_time: float, snapshot) -> Any:
+        """Let discovery run for at least ``spin_time`` s and until ``snapshot()`` has not
+        changed for 0.3 s (at most ``spin_time`` + 2 s); return the last snapshot."""
+        start = time.monotonic()
+        last = snapshot()
+        changed = start
+        while True:
+            self.executor.spin_once(timeout_sec=0.05)
+            now = time.monotonic()
+            current = snapshot()
+            if current != last:
+                last, changed = current, now
+            if now - start >= spin_time and (now - changed >= 0.3
+                                             or now - start >= spin_time + 2.0):
+                return last
+
+    def full_topic_name(self, topic: str) -> str:
+        from rclpy.exceptions import InvalidTopicNameException
+        from rclpy.expand_topic_name import expand_topic_name
+        from rclpy.validate_full_topic_name import validate_full_topic_name
+
+        try:
+            name = expand_topic_name(topic, self.node.get_name(), self.node.get_namespace())
+            validate_full_topic_name(name)
+        except (InvalidTopicNameException, ValueError, Exception) as exc:
+            reason = str(exc).splitlines()[0] if str(exc) else "invalid"
+            raise InspectError(f"invalid topic name '{topic}': {reason}") from None
+        return name
+
+    def wait_for_topic(self, topic: str, timeout: float) -> tuple[str, type, list]:
+        """Wait until ``topic`` has a publisher; return (full name, message class,
+        publisher infos). :class:`TopicNotFoundError` after ``timeout`` s."""
+        name = self.full_topic_name(topic)
+        deadline = time.monotonic() + timeout
+        while True:
+            pubs = self.node.get_publishers_info_by_topic(name)
+            if pubs:
+                break
+            if time.monotonic() >= deadline:
+                raise TopicNotFoundError(
+                    f"topic '{name}' not found: no publisher seen in ROS domain "
+                    f"{self.domain_id} within {timeout:g} s (localhost discovery; is "
+                    "ROS_DOMAIN_ID the one the graph printed?)")
+            self.executor.spin_once(timeout_sec=0.05)
+        types = sorted({p.topic_type for p in pubs})
+        if len(types) > 1:
+            raise InspectError(f"topic '{name}' has more than one type: {', '.join(types)}")
+        try:
+            cls = message_class(types[0])
+        except MessageTypeError as exc:
+            raise InspectError(str(exc)) from None
+        return name, cls, pubs
+
+    def close(self) -> None:
+        try:
+            self.executor.remove_node(self.node)
+            self.executor.shutdown(timeout_sec=1.0)
+            self.node.destroy_node()
+        finally:
+            self.context.try_shutdown()
+
+    def __enter__(self) -> "GraphProbe":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
