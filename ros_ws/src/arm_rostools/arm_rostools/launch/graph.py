@@ -147,7 +147,8 @@ class Graph:
         seen: set[str] = set()
         for node in self.nodes:
             if not isinstance(node, NodeSpec):
-                raise GraphError(f"{src}: nodes must be NodeSpec objects, got {type(node).__name__}")
+                raise GraphError(f"{src}: nodes must be NodeSpec objects, "
+                                 f"got {type(node).__name__}")
             validate_node(node, src, self._base())
             if node.name in seen:
                 raise GraphError(f"{src}: node '{node.name}': duplicate node name")

@@ -53,9 +53,9 @@ class GraphResult:
     """How a graph run ended.
 
     ``returncode`` is 0 (stopped on request, or a ``shutdown`` node finished), 1 (a node died;
-    ``failed_node`` names it) or what :func:`~arm_rostools.launch.launch` sets for an interrupt. ``exit_codes`` has
-    every node's exit code (negative: killed by that signal); ``escalated`` the nodes that
-    needed SIGTERM or SIGKILL.
+    ``failed_node`` names it) or what :func:`~arm_rostools.launch.launch` sets for an
+    interrupt. ``exit_codes`` has every node's exit code (negative: killed by that signal);
+    ``escalated`` the nodes that needed SIGTERM or SIGKILL.
     """
 
     returncode: int
@@ -242,8 +242,8 @@ class GraphRun:
             self._emergency_kill()
             raise
         os.close(read_fd)
-        self._io = threading.Thread(target=pump_output, args=(self._procs, self._sink), name=f"launch-io-{self.graph.name}",
-                                    daemon=True)
+        self._io = threading.Thread(target=pump_output, args=(self._procs, self._sink),
+                                    name=f"launch-io-{self.graph.name}", daemon=True)
         self._io.start()
         self._monitor = threading.Thread(target=self._monitor_loop,
                                          name=f"launch-monitor-{self.graph.name}", daemon=True)

@@ -98,7 +98,8 @@ def validate_node(node: NodeSpec, src: str, base: Path) -> None:
     elif kind == "function":
         mod, sep, func = target.partition(":")
         if not sep or not _MODULE_RE.match(mod) or not _MODULE_RE.match(func):
-            raise GraphError(f"{where}: function '{target}' must look like 'package.module:function'")
+            raise GraphError(f"{where}: function '{target}' must look like "
+                             "'package.module:function'")
         _check_top_level(mod, where)
     elif kind == "executable":
         if node.package is not None and (not isinstance(node.package, str) or not node.package):
