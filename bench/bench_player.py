@@ -4,7 +4,7 @@ Jitter = actual publish call time - scheduled time (the log schedule), per messa
 loops run in this process, in the same run, publishing the same serialized
 ``/inceptor/collective`` messages through rclpy to a subscriber process (isolated domain):
 
-* ``player``: :class:`arm_rostools.player.TracePlayer` as ``arm play`` runs it (play thread,
+* ``player``: :class:`arm_rostools.play.TracePlayer` as ``arm play`` runs it (play thread,
   executor spinning in the main thread, sleep then a 300 us spin-wait: the default);
 * ``player-adaptive``: the same with the adaptive spin (``spin_threshold_us:=0``);
 * ``sleep-until`` (baseline): ``time.sleep(scheduled - now)`` then publish, no spin;
@@ -45,17 +45,18 @@ print(count[0], flush=True)
 
 
 def _messages(n: int, rate_hz: float):
-    from arm_bringup import collective_msgs
-    from arm_rostools.player import PlayMessage
+    from arm_pipeline.codecs import collective as collective_msgs
+    from arm_rostools.play import PlayMessage
     t0 = 1_700_000_000 * 1_000_000_000
     period = round(1e9 / rate_hz)
     return [PlayMessage(collective_msgs.TOPIC,
-                        collective_msgs.serialize_collective(t0 + k * period, 0.3, 0.0, 0.0),
+                        collective_msgs.encode(collective_msgs.CollectiveSample(
+                            t0 + k * period, 0.3, 0.0, 0.0)),
                         t0 + k * period) for k in range(n)]
 
 
 def _stats(lateness_ns):
-    from arm_rostools.player import jitter_stats
+    from arm_rostools.play import jitter_stats
     return jitter_stats(lateness_ns)
 
 
@@ -64,9 +65,9 @@ def run_player(ctx, messages, spin_us: float):
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.parameter import Parameter
 
-    from arm_bringup import collective_msgs
+    from arm_pipeline.codecs import collective as collective_msgs
     from arm_rostools.bags import make_profile
-    from arm_rostools.player import PlaySource, TopicInfo, TracePlayer
+    from arm_rostools.play import PlaySource, TopicInfo, TracePlayer
     src = PlaySource("synthetic", [TopicInfo(collective_msgs.TOPIC, collective_msgs.MSG_TYPE,
                                              (make_profile(depth=1000),), len(messages))],
                      messages, messages[0].log_time_ns, [collective_msgs.TOPIC])
@@ -99,7 +100,7 @@ def run_baseline(ctx, messages, relative: bool):
     from rclpy.qos import QoSProfile
     from trajectory_msgs.msg import JointTrajectory
 
-    from arm_bringup import collective_msgs
+    from arm_pipeline.codecs import collective as collective_msgs
     node_name = "bench_naive" if relative else "bench_sleep_until"
     import rclpy
     node = rclpy.create_node(node_name, context=ctx)
@@ -149,7 +150,7 @@ def main() -> None:
     import rclpy
     from rclpy.context import Context
 
-    from arm_rostools.player import DEFAULT_SPIN_US, SWITCH_INTERVAL_S
+    from arm_rostools.play import DEFAULT_SPIN_US, SWITCH_INTERVAL_S
     from arm_rostools.ros_env import DomainLease, ros_environment
 
     messages = _messages(int(args.seconds * args.rate_hz), args.rate_hz)

@@ -7,9 +7,9 @@ its first to its last message:
 
   baseline A a plain rclpy raw subscription (KEEP_ALL, reliable, SingleThreadedExecutor, one
              callback per message) that only records the receive time
-  baseline B the same, taking the already-queued messages inside the callback (the
-             recorder's receive path), without writing
-  recorder   ``python -m arm_rostools.recorder`` writing the bag (SIGINT at the end), checked:
+  baseline B the same, taking the already-queued messages inside the callback
+             (:func:`arm_rostools.drain.drain`, the recorder's receive path), without writing
+  recorder   ``python -m arm_rostools.record`` writing the bag (SIGINT at the end), checked:
              all N present, numbered 0..N-1, bag verifies
   writer     BagWriter.write alone, in this process (no ROS), for the storage cost
 
@@ -65,21 +65,18 @@ BASELINE = textwrap.dedent("""
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
     from sensor_msgs.msg import JointState
+    from arm_rostools.drain import drain as take_queued
     n, drain = int(sys.argv[1]), sys.argv[2] == "drain"
     rclpy.init()
     node = rclpy.create_node("bench_baseline")
     got = []
     holder = []
-    def on_msg(data, info):
+    def stamp(data, info):
         got.append(info["received_timestamp"])
+    def on_msg(data, info):
+        stamp(data, info)
         if drain:  # the recorder's receive path: take what is queued, without writing
-            sub = holder[0]
-            with sub.handle:
-                for _ in range(255):
-                    item = sub.handle.take_message(sub.msg_type, True)
-                    if item is None:
-                        break
-                    got.append(item[1]["received_timestamp"])
+            take_queued(holder[0], stamp, True, 255, with_info=True)
     holder.append(node.create_subscription(
         JointState, "/bench/joint_states", on_msg,
         QoSProfile(depth=1, history=HistoryPolicy.KEEP_ALL,
@@ -122,7 +119,7 @@ def bench_recorder(env, n: int, pub_rate: float, out_dir: Path) -> dict:
 
     from arm_rostools.bags import BagReader, verify
 
-    proc = subprocess.Popen([sys.executable, "-m", "arm_rostools.recorder", "/bench/joint_states",
+    proc = subprocess.Popen([sys.executable, "-m", "arm_rostools.record", "/bench/joint_states",
                              "-o", str(out_dir)], env=env, stdout=subprocess.PIPE,
                             stderr=subprocess.DEVNULL, text=True)
     assert proc.stdout.readline().startswith("Recording to")

@@ -1,9 +1,12 @@
 """Take the messages already queued on an rclpy subscription, without the executor.
 
 rclpy's executor hands a subscription callback one message per wake-up, and each wake-up is a
-full wait-set round trip in Python (about 0.4 ms on the 2-core development VM): a 1 kHz topic
-alone would spend a large part of a core on it, and a burst (a replay faster than real time, a
-stage catching up) would be limited by the round trip, not by the handler. A callback that calls :func:`drain` after
+full wait-set round trip in Python (about 0.4 ms on the 2-core development VM), so one
+callback per message caps a subscription at about 2 000-2 500 messages/s whatever the handler
+costs: a 1 kHz topic alone spends a large part of a core on it, and a burst (a replay faster
+than real time, a stage catching up) cannot be absorbed. ``bench/bench_recorder.py`` measured
+about 2 200 messages/s for one callback per message and about 30 000 with this drain (its
+baselines A and B), in the same run. A callback that calls :func:`drain` after
 handling the message it was given takes the ones queued behind it directly from the
 subscription handle instead, so one wake-up serves a whole batch (the recorder:
 :mod:`arm_rostools.record.node`; the pipeline's stage nodes: ``arm_pipeline.node``).
