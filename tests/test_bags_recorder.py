@@ -92,13 +92,15 @@ PUBLISHER = textwrap.dedent("""
     from std_msgs.msg import Float64MultiArray
     from rosgraph_msgs.msg import Clock
     from arm_rostools.cdr import serialize
-    spec, n, rate, clock = json.loads(sys.argv[1]), int(sys.argv[2]), float(sys.argv[3]), sys.argv[4] == "1"
+    spec, n, rate = json.loads(sys.argv[1]), int(sys.argv[2]), float(sys.argv[3])
+    clock = sys.argv[4] == "1"
     rclpy.init()
     node = rclpy.create_node("numbered_publisher")
     pubs = []
     for t in spec:
         qos = QoSProfile(depth=max(n, 10),
-                         reliability=ReliabilityPolicy.RELIABLE if t.get("reliable", True) else ReliabilityPolicy.BEST_EFFORT,
+                         reliability=(ReliabilityPolicy.RELIABLE if t.get("reliable", True)
+                                      else ReliabilityPolicy.BEST_EFFORT),
                          durability=DurabilityPolicy.VOLATILE)
         cls = JointState if t["type"] == "js" else Float64MultiArray
         pubs.append((node.create_publisher(cls, t["topic"], qos), cls, t.get("subs", 1)))

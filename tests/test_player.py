@@ -335,7 +335,8 @@ def _write_bag(path: Path, topic="/inceptor/collective", n=50, period_ms=10.0, e
             writer.add_topic(name, collective_msgs.MSG_TYPE, [make_profile(depth=1000)])
         for k in range(n):
             stamp = BAG0 + int(k * period_ms * MS)
-            data = collective_msgs.encode(collective_msgs.CollectiveSample(stamp, 0.3 + 1e-3 * k, 0.01 * k, -0.1))
+            data = collective_msgs.encode(
+                collective_msgs.CollectiveSample(stamp, 0.3 + 1e-3 * k, 0.01 * k, -0.1))
             writer.write(topic, data, stamp)
             payloads.append(data)
     return payloads

@@ -6,10 +6,10 @@ callback per message caps a subscription at about 2 000-2 500 messages/s whateve
 costs: a 1 kHz topic alone spends a large part of a core on it, and a burst (a replay faster
 than real time, a stage catching up) cannot be absorbed. ``bench/bench_recorder.py`` measured
 about 2 200 messages/s for one callback per message and about 30 000 with this drain (its
-baselines A and B), in the same run. A callback that calls :func:`drain` after
-handling the message it was given takes the ones queued behind it directly from the
-subscription handle instead, so one wake-up serves a whole batch (the recorder:
-:mod:`arm_rostools.record.node`; the pipeline's stage nodes: ``arm_pipeline.node``).
+baselines A and B), in the same run. A callback that calls :func:`drain` after handling the
+message it was given takes the ones queued behind it directly from the subscription handle
+instead, so one wake-up serves a whole batch (the recorder: :mod:`arm_rostools.record.node`;
+the pipeline's stage nodes: ``arm_pipeline.node``).
 
 Order is preserved: the middleware queue is FIFO and the executor's own take and this one read
 the same queue. ``limit`` bounds the work per wake-up, so the other callbacks of the executor

@@ -98,10 +98,11 @@ class StepRequest:
 class Playback:
     """The play loop of ``ros2 bag play`` over an in-memory message list.
 
-    ``messages`` must be in log-time order (:func:`~.source.load_source` sorts them). ``publish(message)``
-    is called from the thread running :meth:`run`; ``on_clock(bag_time_ns)``, if given, just
-    before each publish (``clock_publish_on_topic_publish``). Control methods (pause, resume,
-    toggle_paused, set_rate, play_next/request_step, stop) are thread-safe. ``timer`` supplies
+    ``messages`` must be in log-time order (:func:`~.source.load_source` sorts them).
+    ``publish(message)`` is called from the thread running :meth:`run`;
+    ``on_clock(bag_time_ns)``, if given, just before each publish
+    (``clock_publish_on_topic_publish``). Control methods (pause, resume, toggle_paused,
+    set_rate, play_next/request_step, stop) are thread-safe. ``timer`` supplies
     ``now()`` and ``wait_until(deadline, event)``; tests pass a fake one.
     """
 
