@@ -45,12 +45,12 @@ print(count[0], flush=True)
 
 
 def _messages(n: int, rate_hz: float):
-    from arm_pipeline.codecs import collective as collective_msgs
+    from arm_pipeline.codecs import collective
     from arm_rostools.play import PlayMessage
     t0 = 1_700_000_000 * 1_000_000_000
     period = round(1e9 / rate_hz)
-    return [PlayMessage(collective_msgs.TOPIC,
-                        collective_msgs.encode(collective_msgs.CollectiveSample(
+    return [PlayMessage(collective.TOPIC,
+                        collective.encode(collective.CollectiveSample(
                             t0 + k * period, 0.3, 0.0, 0.0)),
                         t0 + k * period) for k in range(n)]
 
@@ -65,12 +65,12 @@ def run_player(ctx, messages, spin_us: float):
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.parameter import Parameter
 
-    from arm_pipeline.codecs import collective as collective_msgs
+    from arm_pipeline.codecs import collective
     from arm_rostools.bags import make_profile
     from arm_rostools.play import PlaySource, TopicInfo, TracePlayer
-    src = PlaySource("synthetic", [TopicInfo(collective_msgs.TOPIC, collective_msgs.MSG_TYPE,
+    src = PlaySource("synthetic", [TopicInfo(collective.TOPIC, collective.MSG_TYPE,
                                              (make_profile(depth=1000),), len(messages))],
-                     messages, messages[0].log_time_ns, [collective_msgs.TOPIC])
+                     messages, messages[0].log_time_ns, [collective.TOPIC])
     node = TracePlayer(f"bench_player_{int(spin_us)}", source=src, context=ctx,
                        parameter_overrides=[Parameter("bag", value="synthetic"),
                                             Parameter("wait_for_subscribers", value=1),
@@ -100,11 +100,11 @@ def run_baseline(ctx, messages, relative: bool):
     from rclpy.qos import QoSProfile
     from trajectory_msgs.msg import JointTrajectory
 
-    from arm_pipeline.codecs import collective as collective_msgs
+    from arm_pipeline.codecs import collective
     node_name = "bench_naive" if relative else "bench_sleep_until"
     import rclpy
     node = rclpy.create_node(node_name, context=ctx)
-    pub = node.create_publisher(JointTrajectory, collective_msgs.TOPIC, QoSProfile(depth=1000))
+    pub = node.create_publisher(JointTrajectory, collective.TOPIC, QoSProfile(depth=1000))
     ex = SingleThreadedExecutor(context=ctx)
     ex.add_node(node)
     stop = threading.Event()

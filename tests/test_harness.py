@@ -236,17 +236,16 @@ COLLECTIVE = "/inceptor/collective"
 
 def _collective_bag(path: Path, run: int, n: int = 400, period_ms: float = 5.0) -> list[bytes]:
     """A bag of ``n`` collective samples whose stamps and angles are unique to ``run``."""
-    from arm_pipeline.codecs import collective as collective_msgs
-    from arm_bringup import inputs
+    from arm_pipeline.codecs import collective
     from arm_rostools.bags import BagWriter, make_profile
 
     t0 = (1_700_000_000 + 1000 * run) * 1_000_000_000
     payloads = []
     with BagWriter(path) as writer:
-        writer.add_topic(COLLECTIVE, collective_msgs.MSG_TYPE, [make_profile(depth=1000)])
+        writer.add_topic(COLLECTIVE, collective.MSG_TYPE, [make_profile(depth=1000)])
         for k in range(n):
             stamp = t0 + int(k * period_ms * 1e6)
-            data = collective_msgs.encode(collective_msgs.CollectiveSample(
+            data = collective.encode(collective.CollectiveSample(
                 stamp, 0.25 + 0.01 * run + 1e-4 * k, 0.01 * k, -0.1 * run))
             writer.write(COLLECTIVE, data, stamp)
             payloads.append(data)

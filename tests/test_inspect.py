@@ -146,8 +146,8 @@ def test_domain_from_environment(monkeypatch):
 
 
 def test_hidden_names():
-    assert it.is_hidden_name("/_private/x") and it.is_hidden_name("/a/_b")
-    assert not it.is_hidden_name("/a/b_c")
+    assert it.is_hidden("/_private/x") and it.is_hidden("/a/_b")
+    assert not it.is_hidden("/a/b_c")
 
 
 # --------------------------------------------------------------------------------------------

@@ -15,7 +15,7 @@ from arm_rostools.bags import BagReader, verify
 from arm_bringup.batch import process
 from arm_bringup.live import run
 
-from conftest import SAMPLE, short_log, unreachable_cockpit
+from conftest import short_log, unreachable_cockpit
 
 
 def _kinematics(bag: Path) -> dict[int, np.ndarray]:

@@ -13,7 +13,7 @@ from arm_bringup import logs
 from arm_rostools.cdr import CdrLayoutError, canonical
 from arm_bringup.errors import ArmBringupError, LogFormatError, ParameterError
 from arm_bringup.logs import (CausalCollectiveFilter, CausalLowPass, butterworth_gain,
-                              butterworth_sos, import_log, preprocess, read_log,
+                              butterworth_sos, import_log, preprocess,
                               resample_uniform)
 from arm_bringup.sample_log import SAMPLE_SEED, sample_csv_text, synthesize_collective_log
 
@@ -441,7 +441,6 @@ def test_joint_trajectory_round_trip():
     from trajectory_msgs.msg import JointTrajectory
 
     from arm_pipeline.codecs import collective as cm
-    from arm_bringup import inputs
 
     stamp = 12 * 10**9 + 345_678_901
     msg = cm.to_message(cm.CollectiveSample(stamp, 0.30543261909900765, -1.2345678901234567e-3, 9.87e-7))
@@ -469,8 +468,6 @@ def test_canonical_bytes_keep_any_joint_trajectory():
     from rclpy.serialization import deserialize_message, serialize_message
     from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-    from arm_pipeline.codecs import collective as cm
-    from arm_bringup import inputs
 
     msg = JointTrajectory(joint_names=["collective", "x2"])
     msg.header.frame_id = "ab"
@@ -505,7 +502,6 @@ def test_trace_messages_round_trip_exactly():
 
 def test_wrong_message_shape_is_rejected():
     from arm_pipeline.codecs import collective as cm
-    from arm_bringup import inputs
     from arm_pipeline.errors import MessageContractError as CollectiveMessageError
 
     msg = cm.to_message(cm.CollectiveSample(0, REF, 0.0, 0.0))

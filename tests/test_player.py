@@ -325,18 +325,17 @@ def _write_csv(path: Path, seconds: float = 1.0, hz: float = 100.0) -> Path:
 
 def _write_bag(path: Path, topic="/inceptor/collective", n=50, period_ms=10.0, extra=None):
     """A bag of ``n`` collective messages (and optional extra topics); returns the payloads."""
-    from arm_pipeline.codecs import collective as collective_msgs
-    from arm_bringup import inputs
+    from arm_pipeline.codecs import collective
     from arm_rostools.bags import BagWriter, make_profile
     payloads = []
     with BagWriter(path) as writer:
-        writer.add_topic(topic, collective_msgs.MSG_TYPE, [make_profile(depth=1000)])
+        writer.add_topic(topic, collective.MSG_TYPE, [make_profile(depth=1000)])
         for name in (extra or []):
-            writer.add_topic(name, collective_msgs.MSG_TYPE, [make_profile(depth=1000)])
+            writer.add_topic(name, collective.MSG_TYPE, [make_profile(depth=1000)])
         for k in range(n):
             stamp = BAG0 + int(k * period_ms * MS)
-            data = collective_msgs.encode(
-                collective_msgs.CollectiveSample(stamp, 0.3 + 1e-3 * k, 0.01 * k, -0.1))
+            data = collective.encode(
+                collective.CollectiveSample(stamp, 0.3 + 1e-3 * k, 0.01 * k, -0.1))
             writer.write(topic, data, stamp)
             payloads.append(data)
     return payloads
@@ -381,13 +380,13 @@ def test_load_bag_filters_topics_and_keeps_the_bag_start(tmp_path):
 
 
 def test_csv_is_imported_on_the_fly(tmp_path):
-    from arm_pipeline.codecs import collective as collective_msgs
+    from arm_pipeline.codecs import collective
     from arm_bringup import inputs, logs
     csv = _write_csv(tmp_path / "log.csv", seconds=0.5)
     src = load_source(csv, import_rate_hz=1000.0)
     expected = list(inputs.trace_messages(logs.import_log(csv, rate_hz=1000.0)))
     assert [(m.log_time_ns, m.data) for m in src.messages] == expected
-    assert [t.name for t in src.topics] == [collective_msgs.TOPIC]
+    assert [t.name for t in src.topics] == [collective.TOPIC]
 
 
 # --------------------------------------------------------------------------- live (processes)
@@ -471,7 +470,7 @@ def _finish(proc, timeout=30.0):
 def test_live_csv_every_message_byte_identical_in_order_with_clock(tmp_path, monkeypatch):
     from rosgraph_msgs.msg import Clock
 
-    from arm_pipeline.codecs import collective as collective_msgs
+    from arm_pipeline.codecs import collective
     from arm_bringup import inputs, logs
     csv = _write_csv(tmp_path / "log.csv", seconds=1.0)
     expected = list(inputs.trace_messages(logs.import_log(csv, rate_hz=1000.0)))
@@ -479,7 +478,7 @@ def test_live_csv_every_message_byte_identical_in_order_with_clock(tmp_path, mon
         got, clocks = [], []
         node.create_subscription(Clock, "/clock", lambda m: clocks.append(
             m.clock.sec * 1_000_000_000 + m.clock.nanosec), _clock_sub_qos())
-        node.create_subscription(_jt(), collective_msgs.TOPIC,
+        node.create_subscription(_jt(), collective.TOPIC,
                                  got.append, _reliable(), raw=True)
         proc = subprocess.Popen(_player_cmd(csv, wait_for_subscribers=1,
                                             clock_publish_on_topic_publish=True),
@@ -497,7 +496,7 @@ def test_live_csv_every_message_byte_identical_in_order_with_clock(tmp_path, mon
     assert got == [data for _, data in expected]  # byte-identical, in order
     stamps = {s for s, _ in expected}
     assert clocks and all(c in stamps for c in clocks) and clocks == sorted(clocks)
-    assert f"{collective_msgs.TOPIC}: {len(expected)}" in out
+    assert f"{collective.TOPIC}: {len(expected)}" in out
     assert f"/clock: {len(expected)}" in out
     assert "publish-time jitter: p50" in out
 
@@ -691,8 +690,7 @@ def test_round_trip_csv_import_bag_play_record_bag(tmp_path, rate, seconds, reco
     byte-identical payloads on /inceptor/collective at 1 kHz."""
     import signal
 
-    from arm_pipeline.codecs import collective as collective_msgs
-    from arm_bringup import inputs
+    from arm_pipeline.codecs import collective
     from arm_rostools.bags import BagReader, BagWriter, make_profile
     from arm_bringup.batch import import_to_bag
     csv = _write_csv(tmp_path / "log.csv", seconds=seconds)
@@ -702,14 +700,14 @@ def test_round_trip_csv_import_bag_play_record_bag(tmp_path, rate, seconds, reco
     if recorded_depth is not None:  # the same messages, recorded with a small history depth
         bag = tmp_path / "small_depth"
         with BagWriter(bag) as writer:
-            writer.add_topic(collective_msgs.TOPIC, collective_msgs.MSG_TYPE,
+            writer.add_topic(collective.TOPIC, collective.MSG_TYPE,
                              [make_profile(depth=recorded_depth)])
             for stamp, data in imported:
-                writer.write(collective_msgs.TOPIC, data, stamp)
+                writer.write(collective.TOPIC, data, stamp)
     with DomainLease() as lease:
         env = ros_environment(lease.domain_id)
         recorder = subprocess.Popen([sys.executable, "-m", "arm_rostools.record",
-                                     collective_msgs.TOPIC, "-o", str(tmp_path / "recorded")],
+                                     collective.TOPIC, "-o", str(tmp_path / "recorded")],
                                     env=env, text=True, stdout=subprocess.PIPE,
                                     stderr=subprocess.PIPE)
         try:
@@ -721,9 +719,9 @@ def test_round_trip_csv_import_bag_play_record_bag(tmp_path, rate, seconds, reco
             rec_out, rec_err = recorder.communicate(timeout=60)
     assert played.returncode == 0, played.stderr
     assert recorder.returncode == 0, rec_err
-    assert f"{collective_msgs.TOPIC}: {len(imported)}" in played.stdout
+    assert f"{collective.TOPIC}: {len(imported)}" in played.stdout
     reader = BagReader(tmp_path / "recorded")
-    recorded = [m.data for m in reader.messages([collective_msgs.TOPIC])]
+    recorded = [m.data for m in reader.messages([collective.TOPIC])]
     assert len(recorded) == len(imported)
     assert recorded == [data for _, data in imported]
 

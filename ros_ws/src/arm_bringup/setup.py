@@ -20,7 +20,7 @@ setup(
         "console_scripts": [
             "arm = arm_bringup.cli.main:main",
         ],
-        # the player plays collective-lever CSV logs directly (arm_rostools.player.load_source)
+        # the player plays collective-lever CSV logs directly (arm_rostools.play.source.load_source)
         "arm_rostools.play_sources": ["csv = arm_bringup.inputs:load_csv_play_source"],
     },
 )

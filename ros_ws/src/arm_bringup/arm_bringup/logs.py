@@ -2,7 +2,8 @@
 
 ROS-free (numpy/scipy only). :func:`import_log` turns a log file into a :class:`CollectiveTrace`
 (uniform time grid, lever angle, rate and acceleration in SI units); the message conversion for
-``/inceptor/collective`` lives in :mod:`arm_bringup.collective_msgs`. The same text is in
+``/inceptor/collective`` is :mod:`arm_pipeline.codecs.collective` (and
+:func:`arm_bringup.inputs.trace_messages`). The same text is in
 ``docs/log_format.md``.
 
 CSV format

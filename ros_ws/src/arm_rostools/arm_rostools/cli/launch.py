@@ -15,29 +15,10 @@ import sys
 
 from ..errors import RosToolsError
 from ..launch import EXIT_INTERRUPTED, Graph, launch
+from . import args as argtypes
 
 #: Exit status for bad input (a bad graph file, a bad option), as argparse uses.
 EXIT_BAD_INPUT = 2
-
-
-def _domain_id(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if not 0 <= value <= 232:
-        raise argparse.ArgumentTypeError(f"ROS domain ids are 0..232, got {value}")
-    return value
-
-
-def _seconds(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not value >= 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {text}")
-    return value
 
 
 DESCRIPTION = ("Start every node of GRAPH (YAML, see docs/rostools/launch.md) as a separate "
@@ -50,11 +31,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     """The options of the command, shared by `arm launch` and ``python -m
     arm_rostools.launch`` so the two can never drift apart."""
     p.add_argument("graph", metavar="GRAPH.yaml", help="graph file")
-    p.add_argument("--domain-id", type=_domain_id, default=None, metavar="N",
+    p.add_argument("--domain-id", type=argtypes.domain_id, default=None, metavar="N",
                    help="ROS_DOMAIN_ID to use (default: lease a free one and print it)")
-    p.add_argument("--sigint-timeout", type=_seconds, default=10.0, metavar="S",
+    p.add_argument("--sigint-timeout", type=argtypes.seconds, default=10.0, metavar="S",
                    help="seconds a node gets to exit after SIGINT before SIGTERM (default 10)")
-    p.add_argument("--sigterm-timeout", type=_seconds, default=5.0, metavar="S",
+    p.add_argument("--sigterm-timeout", type=argtypes.seconds, default=5.0, metavar="S",
                    help="seconds after SIGTERM before SIGKILL (default 5)")
     p.set_defaults(func=cmd_launch)
 

@@ -12,39 +12,10 @@ SIGINT/SIGTERM.
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 from pathlib import Path
 
-
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"must be a positive number: {text!r}")
-    return value
-
-
-def _non_negative_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not (math.isfinite(value) and value >= 0):
-        raise argparse.ArgumentTypeError(f"must be a non-negative number: {text!r}")
-    return value
-
-
-def _non_negative_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0: {text!r}")
-    return value
+from . import args as argtypes
 
 
 def register(subparsers) -> None:
@@ -59,33 +30,33 @@ def register(subparsers) -> None:
                     "the playback rate is the dynamic parameter 'rate'.")
     p.add_argument("input", metavar="BAG_OR_CSV", type=Path,
                    help="bag directory, bare .mcap file, or .csv collective log")
-    p.add_argument("-r", "--rate", type=_positive_float, default=1.0, metavar="R",
+    p.add_argument("-r", "--rate", type=argtypes.positive_float, default=1.0, metavar="R",
                    help="playback rate (> 0, default 1)")
     p.add_argument("-l", "--loop", action="store_true",
                    help="play again from the start at the end, until stopped")
-    p.add_argument("--clock", type=_positive_float, nargs="?", const=DEFAULT_CLOCK_HZ,
+    p.add_argument("--clock", type=argtypes.positive_float, nargs="?", const=DEFAULT_CLOCK_HZ,
                    default=0.0, metavar="HZ",
                    help=f"publish /clock at HZ (default {DEFAULT_CLOCK_HZ:g} when given "
                         "without a value)")
     p.add_argument("--clock-topics-all", action="store_true",
                    help="publish /clock with each message's log time before every message")
-    p.add_argument("--start-offset", type=_non_negative_float, default=0.0, metavar="S",
+    p.add_argument("--start-offset", type=argtypes.seconds, default=0.0, metavar="S",
                    help="start S seconds after the bag start")
-    p.add_argument("-d", "--delay", type=_non_negative_float, default=0.0, metavar="S",
+    p.add_argument("-d", "--delay", type=argtypes.seconds, default=0.0, metavar="S",
                    help="sleep S seconds before playing (each loop)")
     p.add_argument("--topics", nargs="+", default=[], metavar="T",
                    help="play only these topics (default: all)")
     p.add_argument("-p", "--start-paused", action="store_true", help="start paused")
-    p.add_argument("--wait-for-subscribers", type=_non_negative_int, default=0, metavar="N",
+    p.add_argument("--wait-for-subscribers", type=argtypes.non_negative_int, default=0, metavar="N",
                    help="wait until every played topic has N matched subscriptions")
-    p.add_argument("--wait-timeout", type=_positive_float, default=30.0, metavar="S",
+    p.add_argument("--wait-timeout", type=argtypes.positive_float, default=30.0, metavar="S",
                    help="give up waiting for subscribers after S seconds (exit 1; default 30)")
     p.add_argument("--qos-reliable", action="store_true",
                    help="offer reliable QoS whatever was recorded")
-    p.add_argument("--qos-depth", type=_non_negative_int, default=0, metavar="N",
+    p.add_argument("--qos-depth", type=argtypes.non_negative_int, default=0, metavar="N",
                    help="offer keep-last N (default: the recorded depth, at least 10)")
     p.add_argument("--qos-keep-all", action="store_true", help="offer keep-all history")
-    p.add_argument("--import-rate", type=_positive_float, default=1000.0, metavar="HZ",
+    p.add_argument("--import-rate", type=argtypes.positive_float, default=1000.0, metavar="HZ",
                    help="resampling rate of a CSV log (default 1000)")
     p.add_argument("--node-name", default=DEFAULT_NODE_NAME,
                    help=f"node name (default {DEFAULT_NODE_NAME})")

@@ -17,39 +17,7 @@ from __future__ import annotations
 import argparse
 
 from .. import inspect as it
-
-
-def positive_int(text: str) -> int:
-    """argparse type: an integer > 0 (a message count, a window)."""
-    try:
-        value = int(text)
-    except ValueError:
-        value = 0
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text!r}")
-    return value
-
-
-def non_negative_int(text: str) -> int:
-    """argparse type: an integer >= 0 (a truncation length)."""
-    try:
-        value = int(text)
-    except ValueError:
-        value = -1
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be a non-negative integer, got {text!r}")
-    return value
-
-
-def seconds(text: str) -> float:
-    """argparse type: a duration in seconds >= 0 (shared with :mod:`.node`)."""
-    try:
-        value = float(text)
-    except ValueError:
-        value = -1.0
-    if not value >= 0:
-        raise argparse.ArgumentTypeError(f"must be a number of seconds >= 0, got {text!r}")
-    return value
+from . import args as argtypes
 
 
 def register(subparsers) -> None:
@@ -66,7 +34,7 @@ def register(subparsers) -> None:
     ls.add_argument("-c", "--count-topics", action="store_true", help="only print how many")
     ls.add_argument("--include-hidden-topics", action="store_true",
                     help="also list hidden topics (a name component starting with _)")
-    ls.add_argument("--spin-time", type=seconds, default=it.DEFAULT_SPIN_TIME, metavar="S",
+    ls.add_argument("--spin-time", type=argtypes.seconds, default=it.DEFAULT_SPIN_TIME, metavar="S",
                     help=f"discovery time before printing (default {it.DEFAULT_SPIN_TIME:g} s: "
                          "localhost discovery sometimes needs up to ~3 s to find every node)")
     ls.set_defaults(func=cmd_topic_list)
@@ -75,19 +43,19 @@ def register(subparsers) -> None:
                            description="Print each message of TOPIC as YAML followed by ---.")
     echo.add_argument("topic", metavar="TOPIC")
     echo.add_argument("--once", action="store_true", help="print one message and exit")
-    echo.add_argument("--count", type=positive_int, default=None, metavar="N",
+    echo.add_argument("--count", type=argtypes.positive_int, default=None, metavar="N",
                       help="print N messages and exit")
     echo.add_argument("--field", default=None, metavar="F",
                       help="print only this field, e.g. header.stamp or position.0")
     echo.add_argument("-f", "--full-length", action="store_true",
                       help="do not truncate long sequences and strings")
-    echo.add_argument("-l", "--truncate-length", type=non_negative_int,
+    echo.add_argument("-l", "--truncate-length", type=argtypes.non_negative_int,
                       default=it.DEFAULT_TRUNCATE_LENGTH, metavar="L",
                       help=f"truncate sequences/strings longer than L "
                            f"(default {it.DEFAULT_TRUNCATE_LENGTH})")
     echo.add_argument("--no-arr", action="store_true", help="do not print sequence contents")
     echo.add_argument("--no-str", action="store_true", help="do not print string contents")
-    echo.add_argument("--timeout", type=seconds, default=it.DEFAULT_TOPIC_TIMEOUT,
+    echo.add_argument("--timeout", type=argtypes.seconds, default=it.DEFAULT_TOPIC_TIMEOUT,
                       metavar="S", help=f"error if no publisher is seen within S seconds "
                                         f"(default {it.DEFAULT_TOPIC_TIMEOUT:g})")
     echo.set_defaults(func=cmd_topic_echo)
@@ -96,12 +64,12 @@ def register(subparsers) -> None:
                          description="Print the average receive rate of TOPIC once per second "
                                      "(min/max/std dev of the intervals over the window).")
     hz.add_argument("topic", metavar="TOPIC")
-    hz.add_argument("-w", "--window", type=positive_int, default=it.DEFAULT_WINDOW_SIZE,
+    hz.add_argument("-w", "--window", type=argtypes.positive_int, default=it.DEFAULT_WINDOW_SIZE,
                     metavar="N", help=f"window size in messages (default "
                                       f"{it.DEFAULT_WINDOW_SIZE})")
-    hz.add_argument("--duration", type=seconds, default=None, metavar="S",
+    hz.add_argument("--duration", type=argtypes.seconds, default=None, metavar="S",
                     help="stop after S seconds (default: until Ctrl-C)")
-    hz.add_argument("--timeout", type=seconds, default=it.DEFAULT_TOPIC_TIMEOUT,
+    hz.add_argument("--timeout", type=argtypes.seconds, default=it.DEFAULT_TOPIC_TIMEOUT,
                     metavar="S", help=f"error if no publisher is seen within S seconds "
                                       f"(default {it.DEFAULT_TOPIC_TIMEOUT:g})")
     hz.set_defaults(func=cmd_topic_hz)

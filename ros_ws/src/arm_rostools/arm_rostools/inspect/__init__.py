@@ -12,10 +12,11 @@ from .commands import DEFAULT_TOPIC_TIMEOUT, node_list, topic_echo, topic_hz, to
 from .echo import (DEFAULT_TRUNCATE_LENGTH, check_field, format_echo, message_to_ordereddict,
                    message_to_yaml, parse_field, select_field)
 from .hz import DEFAULT_WINDOW_SIZE, HzReport, HzStats
-from .probe import DEFAULT_SPIN_TIME, GraphProbe, domain_from_env, is_hidden_name
+from ..names import is_hidden
+from .probe import DEFAULT_SPIN_TIME, GraphProbe, domain_from_env
 
 __all__ = ["GraphProbe", "topic_list", "node_list", "topic_echo", "topic_hz",
            "message_to_ordereddict", "message_to_yaml", "format_echo", "select_field",
-           "parse_field", "check_field", "HzStats", "HzReport", "is_hidden_name",
+           "parse_field", "check_field", "HzStats", "HzReport", "is_hidden",
            "domain_from_env", "DEFAULT_TRUNCATE_LENGTH", "DEFAULT_WINDOW_SIZE",
            "DEFAULT_SPIN_TIME", "DEFAULT_TOPIC_TIMEOUT"]

@@ -14,6 +14,7 @@ from typing import Any
 
 from ..errors import InspectError, MessageTypeError, TopicNotFoundError
 from ..msgtypes import message_class
+from ..names import is_hidden
 
 #: Discovery time of `topic list` / `node list`. Measured with the Fast DDS wheels and
 #: localhost discovery on the project machines (90 fresh probes against a running graph): a
@@ -35,10 +36,6 @@ def domain_from_env() -> int:
         raise InspectError(f"ROS_DOMAIN_ID={value} is out of the valid range 0..232")
     return value
 
-
-def is_hidden_name(name: str) -> bool:
-    """A topic/node name is hidden if any of its components starts with ``_``."""
-    return any(part.startswith("_") for part in name.split("/") if part)
 
 
 class GraphProbe:
@@ -68,7 +65,7 @@ class GraphProbe:
     # graph queries
     def topics(self, include_hidden: bool = False) -> list[tuple[str, list[str]]]:
         return sorted((n, sorted(t)) for n, t in self.node.get_topic_names_and_types()
-                      if include_hidden or not is_hidden_name(n))
+                      if include_hidden or not is_hidden(n))
 
     def nodes(self, include_hidden: bool = False) -> list[str]:
         own = (self.node.get_name(), self.node.get_namespace())

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 from typing import Iterable
 
 from ..errors import ParameterError
+from ..names import is_hidden, qualify
 
 __all__ = ["TopicFilter", "TopicSelectionError", "is_hidden", "qualify"]
 
@@ -27,15 +28,6 @@ __all__ = ["TopicFilter", "TopicSelectionError", "is_hidden", "qualify"]
 class TopicSelectionError(ParameterError):
     """Nothing selected, or an invalid regular expression (one line)."""
 
-
-def qualify(topic: str) -> str:
-    """The absolute name of a topic given on the command line (``a/b`` -> ``/a/b``)."""
-    return topic if topic.startswith("/") else "/" + topic
-
-
-def is_hidden(topic: str) -> bool:
-    """Whether a topic is hidden (a part of its name starts with ``_``, as in ROS 2)."""
-    return any(part.startswith("_") for part in topic.split("/") if part)
 
 
 @dataclass(frozen=True)

@@ -9,13 +9,11 @@ on a timer. Creating a collector sets ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`
 
 from __future__ import annotations
 
-import itertools
-import os
-import threading
 import time
 from collections import defaultdict
 from typing import Any, Callable
 
+from ..background import BackgroundNode
 from ..errors import MessageTypeError
 from ..msgtypes import message_class
 from ..qos_adapt import reliable_volatile
@@ -45,63 +43,21 @@ def message_type(msg_type: Any) -> type:
         raise ValueError(str(exc)) from None
 
 
-_collector_ids = itertools.count()
-
-
-class Collector:
-    """Subscribes in this process (own rclpy context in ``domain_id``, own spin thread) and
-    accumulates messages per topic.
+class Collector(BackgroundNode):
+    """Subscribes in this process (own rclpy context in ``domain_id``, own spin thread:
+    :class:`arm_rostools.background.BackgroundNode`) and accumulates messages per topic.
 
     ``abort`` (optional) is called while waiting; it raises to end a wait early (the harness
     uses it to fail fast when a node died).
     """
 
     def __init__(self, domain_id: int, *, abort: Callable[[], None] | None = None) -> None:
-        import rclpy
-        from rclpy.context import Context
-        from rclpy.executors import SingleThreadedExecutor
-        from rclpy.signals import SignalHandlerOptions
-
-        os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-        os.environ.pop("ROS_STATIC_PEERS", None)
-        self.domain_id = int(domain_id)
         self.abort = abort
-        self._cond = threading.Condition()
         self._messages: dict[str, list] = defaultdict(list)
         self._stamps: dict[str, list[float]] = defaultdict(list)
         self._subs: dict[str, Any] = {}
-        self._closed = False
-        self.context = Context()
-        rclpy.init(context=self.context, domain_id=self.domain_id,
-                   signal_handler_options=SignalHandlerOptions.NO)
-        try:
-            self.node = rclpy.create_node(
-                f"_arm_test_collector_{os.getpid()}_{next(_collector_ids)}",
-                context=self.context, start_parameter_services=False,
-                enable_rosout=False)
-            self._executor = SingleThreadedExecutor(context=self.context)
-            self._executor.add_node(self.node)
-        except BaseException:
-            self.context.try_shutdown()
-            raise
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._spin, name=f"collector-{self.domain_id}",
-                                        daemon=True)
-        self._thread.start()
-
-    def _spin(self) -> None:
-        """The spin thread: short spins, so :meth:`close` is noticed within 50 ms."""
-        from rclpy.executors import ExternalShutdownException
-
-        while not self._stop.is_set():
-            try:
-                self._executor.spin_once(timeout_sec=0.05)
-            except ExternalShutdownException:
-                break
-            except Exception:  # context shut down under us during close()
-                if self._stop.is_set() or not self.context.ok():
-                    break
-                raise
+        super().__init__(domain_id, "_arm_test_collector")
+        self._cond = self.lock
 
     # -- subscriptions ----------------------------------------------------------------------
 
@@ -191,17 +147,11 @@ class Collector:
 
     def publishers(self, topic: str) -> list:
         """Publisher endpoint infos of ``topic`` (the collector has none)."""
-        return [i for i in self.node.get_publishers_info_by_topic(full_topic_name(topic))
-                if not self._own(i)]
+        return super().publishers(full_topic_name(topic))
 
     def subscribers(self, topic: str) -> list:
         """Subscription endpoint infos of ``topic``, without the collector's own."""
-        return [i for i in self.node.get_subscriptions_info_by_topic(full_topic_name(topic))
-                if not self._own(i)]
-
-    def _own(self, info) -> bool:
-        return info.node_name == self.node.get_name() and \
-            info.node_namespace == self.node.get_namespace()
+        return super().subscribers(full_topic_name(topic))
 
     def topic_names_and_types(self) -> list[tuple[str, list[str]]]:
         """Every topic discovered in the domain, with its type names."""
@@ -212,30 +162,3 @@ class Collector:
         own = self.node.get_name()
         return sorted(ns.rstrip("/") + "/" + n for n, ns in
                       self.node.get_node_names_and_namespaces() if n != own)
-
-    # -- shutdown ---------------------------------------------------------------------------
-
-    def close(self) -> None:
-        """Stop spinning, destroy the node, shut the context down (idempotent)."""
-        if self._closed:
-            return
-        self._closed = True
-        self._stop.set()
-        self._thread.join(timeout=5.0)
-        try:
-            self._executor.remove_node(self.node)
-            self._executor.shutdown(timeout_sec=1.0)
-            self.node.destroy_node()
-        finally:
-            self.context.try_shutdown()
-
-    @property
-    def closed(self) -> bool:
-        """Whether :meth:`close` ran (the context is shut down)."""
-        return self._closed
-
-    def __enter__(self) -> "Collector":
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.close()

@@ -1,0 +1,35 @@
+"""argparse types shared by the verbs: numbers with a range, one wording for every error."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from collections.abc import Callable
+
+
+def _ranged(kind: type, accept: Callable[[float], bool], requirement: str) -> Callable[[str], float]:
+    noun = "an integer" if kind is int else "a number"
+
+    def parse(text: str):
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not {noun}: {text!r}") from None
+        if not (math.isfinite(value) and accept(value)):
+            raise argparse.ArgumentTypeError(f"must be {requirement}, got {text!r}")
+        return value
+
+    parse.__name__ = requirement.replace(" ", "_").replace("-", "_")
+    return parse
+
+
+#: A number > 0 (a rate, a frequency, a timeout).
+positive_float = _ranged(float, lambda v: v > 0, "a positive number")
+#: A duration in seconds >= 0 (an offset, a delay, a spin time).
+seconds = _ranged(float, lambda v: v >= 0, "a non-negative number of seconds")
+#: An integer > 0 (a message count, a window).
+positive_int = _ranged(int, lambda v: v > 0, "a positive integer")
+#: An integer >= 0 (a depth, a truncation length; 0 usually means "off").
+non_negative_int = _ranged(int, lambda v: v >= 0, "a non-negative integer")
+#: A ROS domain id (0..232).
+domain_id = _ranged(int, lambda v: 0 <= v <= 232, "a ROS domain id 0..232")
