@@ -1,6 +1,6 @@
 # The two commands of the README:
 #   make run    the main job on the shipped sample
-#   make test   the whole test suite
+#   make test   the whole test suite (make test-fast: the tier without ROS processes)
 # Both create .venv with the machine's python3 and pip-install the pinned dependencies first.
 SHELL := /bin/bash
 PYTHON ?= python3
@@ -9,7 +9,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 PACKAGES := $(sort $(dir $(wildcard ros_ws/src/*/setup.py)))
 
-.PHONY: setup run test bench clean
+.PHONY: setup run test test-fast bench clean
 
 setup: $(STAMP)
 
@@ -30,6 +30,10 @@ run: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest
+
+# the tier to run while you work: no ROS processes, no full-trace runs
+test-fast: $(STAMP)
+	$(BIN)/python -m pytest -m "not ros and not slow"
 
 bench: $(STAMP)
 	$(BIN)/python bench/bench_model.py

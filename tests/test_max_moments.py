@@ -268,7 +268,7 @@ def test_csv_round_trip(studies, tmp_path):
 
 
 def _run_cli(argv):
-    from arm_bringup import cli_study
+    from arm_bringup.cli import study as cli_study
 
     parser = argparse.ArgumentParser(prog="arm")
     sub = parser.add_subparsers(dest="command", required=True)

@@ -16,7 +16,6 @@ Adding a stage is its package plus one entry here (``docs/architecture.md``, "Ad
 from __future__ import annotations
 
 import dataclasses
-import importlib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -24,6 +23,7 @@ from typing import Any
 from arm_pipeline import topics
 from arm_pipeline.errors import PipelineError
 from arm_pipeline.stage import SampleStage
+from arm_rostools.objects import load_object
 
 from .errors import ArmBringupError
 
@@ -50,8 +50,7 @@ class StageEntry:
 
     @property
     def stage_type(self) -> type[SampleStage]:
-        module, _, name = self.stage.partition(":")
-        return getattr(importlib.import_module(module), name)
+        return load_object(self.stage)
 
     @property
     def name(self) -> str:

@@ -19,12 +19,12 @@ from __future__ import annotations
 
 import dataclasses
 import sys
-from typing import Any
 
 from rclpy.node import Node
 
 from arm_rostools.drain import drain
 from arm_rostools.msgtypes import message_class
+from arm_rostools.objects import load_object
 
 from . import qos
 from .errors import PipelineError
@@ -151,13 +151,6 @@ def run_stage_node(stage_type: type[SampleStage], args: list[str] | None = None,
     return status
 
 
-def _load(path: str) -> Any:
-    import importlib
-
-    module, _, attr = path.partition(":")
-    return getattr(importlib.import_module(module), attr)
-
-
 def main(argv: list[str] | None = None) -> int:
     """``python -m arm_pipeline.node pkg.module:StageClass [--ros-args ...]``: any stage as a
     node, without a node module of its own (a stage under test, a plug-in)."""
@@ -167,7 +160,7 @@ def main(argv: list[str] | None = None) -> int:
               file=sys.stderr)
         return EXIT_BAD_PARAMETERS
     try:
-        stage_type = _load(argv[0])
+        stage_type = load_object(argv[0])
     except (ImportError, AttributeError, ValueError) as exc:
         print(f"arm_pipeline.node: error: cannot load stage '{argv[0]}': {exc}", file=sys.stderr)
         return EXIT_BAD_PARAMETERS

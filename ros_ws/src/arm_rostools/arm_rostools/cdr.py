@@ -15,14 +15,13 @@ length then the elements (strings NUL-terminated, length including the NUL).
 
 from __future__ import annotations
 
-import importlib
 import struct
-from functools import lru_cache
 
 from rosidl_parser import definition as d
 from rclpy.serialization import serialize_message
 
 from .errors import RosToolsError
+from .msgtypes import message_class
 
 _SIZES = {
     "boolean": 1, "octet": 1, "char": 1, "uint8": 1, "int8": 1, "int16": 2, "uint16": 2,
@@ -33,12 +32,6 @@ _SIZES = {
 
 class CdrLayoutError(RosToolsError, ValueError):
     """Serialized bytes do not fit the layout of the message type."""
-
-
-@lru_cache(maxsize=None)
-def _message_class(namespaced: tuple[str, ...]):
-    *pkg, name = namespaced
-    return getattr(importlib.import_module(".".join(pkg)), name)
 
 
 class _Walker:
@@ -80,7 +73,7 @@ class _Walker:
             for _ in range(count):
                 self.skip(width * self.u32())
         elif isinstance(t, d.NamespacedType):
-            cls = _message_class(tuple(t.namespaces) + (t.name,))
+            cls = message_class("/".join((*t.namespaces, t.name)))
             for _ in range(count):
                 self.message(cls)
         else:

@@ -10,14 +10,14 @@ dies, even by SIGKILL, the pipe closes and the node interrupts its own process g
 
 from __future__ import annotations
 
-import importlib
 import os
 import runpy
 import signal
 import sys
 import threading
 import time
-from typing import Any
+
+from ..objects import load_object
 
 #: The module ``python -m`` runs for a node (its ``__main__`` dispatches to :func:`run_node`).
 CHILD_MODULE = "arm_rostools.launch"
@@ -73,10 +73,7 @@ def run_node(argv: list[str]) -> int:
         runpy.run_path(path, run_name="__main__")
         return 0
     if kind == "function":
-        mod_name, _, attr = target.partition(":")
-        obj: Any = importlib.import_module(mod_name)
-        for part in attr.split("."):
-            obj = getattr(obj, part)
+        obj = load_object(target)
         sys.argv = [argv0, *args]
         rv = obj()
         if rv is None or isinstance(rv, int):

@@ -41,6 +41,9 @@ class Recorder(Node):
     #: messages taken per executor wake-up of a subscription (see :mod:`arm_rostools.drain`)
     DRAIN_BATCH = 256
 
+    #: Keep-last depth of best-effort subscriptions when ``queue_depth`` is 0 (the default).
+    BEST_EFFORT_DEPTH = 1000
+
     def __init__(self, output_dir: str, *, topics: Iterable[str] = (), regex: str | None = None,
                  all_topics: bool = False, exclude_regex: str | None = None,
                  use_sim_time: bool = False, max_bag_duration_s: float | None = None,
@@ -122,8 +125,12 @@ class Recorder(Node):
                               allow_missing_definition=True)
         # queue_depth <= 0: keep-all when every publisher is reliable, so the middleware does
         # not acknowledge samples the recorder has not taken yet and a reliable publisher with
-        # enough history never loses one to a slow recorder; else keep-last max(1, depth).
-        qos = qos_adapt.adapt_request_to_offers(publishers, self.queue_depth,
+        # enough history never loses one to a slow recorder; best effort then keeps the last
+        # BEST_EFFORT_DEPTH (with a depth of 1, 123 of a burst of 200 arrived on a loaded
+        # machine: the queue overflows while the recorder writes another topic's messages).
+        # A positive queue_depth is keep-last that depth.
+        depth = self.queue_depth if self.queue_depth > 0 else self.BEST_EFFORT_DEPTH
+        qos = qos_adapt.adapt_request_to_offers(publishers, depth,
                                                 keep_all_if_reliable=self.queue_depth <= 0)
         self.counts[topic] = 0
         self.topic_types[topic] = type_name
