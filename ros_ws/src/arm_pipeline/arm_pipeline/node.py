@@ -124,6 +124,7 @@ def run_stage_node(stage_type: type[SampleStage], args: list[str] | None = None,
     for bad parameters; they end as one line ``<name>: error: ...`` and exit code 2.
     """
     import rclpy
+    from rclpy.exceptions import ParameterException
     from rclpy.executors import ExternalShutdownException
 
     rclpy.init(args=args)
@@ -132,8 +133,8 @@ def run_stage_node(stage_type: type[SampleStage], args: list[str] | None = None,
     try:
         try:
             node = StageNode(stage_type)
-        except (PipelineError, *config_errors) as exc:
-            print(f"{stage_type.name}: error: {exc}", file=sys.stderr)
+        except (PipelineError, ParameterException, *config_errors) as exc:
+            print(f"{stage_type.name}: error: {' '.join(str(exc).split())}", file=sys.stderr)
             return EXIT_BAD_PARAMETERS
         while rclpy.ok() and node.failed is None:
             rclpy.spin_once(node, timeout_sec=0.1)
