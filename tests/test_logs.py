@@ -15,7 +15,7 @@ from arm_bringup.errors import ArmBringupError, LogFormatError, ParameterError
 from arm_bringup.logs import (CausalCollectiveFilter, CausalLowPass, butterworth_gain,
                               butterworth_sos, import_log, preprocess,
                               resample_uniform)
-from arm_bringup.sample_log import SAMPLE_SEED, sample_csv_text, synthesize_collective_log
+from arm_bringup.logs.sample import SAMPLE_SEED, sample_csv_text, synthesize_collective_log
 
 ROOT = Path(__file__).resolve().parents[1]
 SAMPLE = ROOT / "bags" / "liverpool_collective_sample.csv"

@@ -1,5 +1,8 @@
 """The shipped synthetic collective log (``bags/liverpool_collective_sample.csv``).
 
+Here, next to the format it is written in, because the shipped file must stay exactly what this
+generator makes (a test compares them byte for byte): the file is reproducible, not data.
+
 The real ARISTOTEL / University of Liverpool logs used by the thesis (section 4.3.1, Fig. 38) are
 not public. :func:`synthesize_collective_log` makes a SYNTHETIC stand-in, deterministically from a
 seed, shaped like Fig. 38: 60 s; the collective in percent of travel around the 50 % reference,
@@ -13,7 +16,12 @@ Nothing here is data: the numbers only have the right orders of magnitude and sh
 
 Regenerate the shipped file (byte-identical for the pinned numpy)::
 
-    python -m arm_bringup.sample_log -o bags/liverpool_collective_sample.csv
+    python -m arm_bringup.logs.sample -o bags/liverpool_collective_sample.csv
+
+The file's own header comment still names the module's former path, ``arm_bringup.sample_log``
+(:func:`sample_csv_text` writes it that way): changing those words changes the shipped file's
+bytes, its SHA-256 and the provenance of every bag made from it. ``docs/log_format.md``
+("The shipped sample").
 """
 
 from __future__ import annotations
@@ -107,6 +115,7 @@ def synthesize_collective_log(seed: int = SAMPLE_SEED, duration_s: float = SAMPL
 
 
 def _time_decimals(rate_hz: float) -> int:
+    """Fewest decimals that print every time step of ``rate_hz`` [Hz] exactly (at most 9)."""
     for d in range(10):
         steps = 10.0 ** d / rate_hz
         if abs(steps - round(steps)) < 1e-9 and round(steps) >= 1:
@@ -116,7 +125,12 @@ def _time_decimals(rate_hz: float) -> int:
 
 def sample_csv_text(seed: int = SAMPLE_SEED, duration_s: float = SAMPLE_DURATION_S,
                     rate_hz: float = SAMPLE_RATE_HZ) -> str:
-    """The CSV text of the synthetic log, with its provenance header."""
+    """The CSV text of the synthetic log, with its provenance header.
+
+    ``duration_s`` [s], ``rate_hz`` [Hz]; the collective in % of travel around the 50 %
+    reference and the displacement in m, 4 decimals each. The header's module path is the one
+    the shipped file was made with (see the module docstring), kept so the bytes do not change.
+    """
     log = synthesize_collective_log(seed, duration_s, rate_hz)
     dec = _time_decimals(rate_hz)
     header = [
@@ -144,7 +158,8 @@ def sample_csv_text(seed: int = SAMPLE_SEED, duration_s: float = SAMPLE_DURATION
     return "\n".join(out) + "\n"
 
 
-def write_sample_csv(path, seed: int = SAMPLE_SEED, duration_s: float = SAMPLE_DURATION_S,
+def write_sample_csv(path: str | Path, seed: int = SAMPLE_SEED,
+                     duration_s: float = SAMPLE_DURATION_S,
                      rate_hz: float = SAMPLE_RATE_HZ) -> Path:
     """Write :func:`sample_csv_text` to ``path`` atomically; returns the path."""
     path = Path(path)
@@ -153,7 +168,8 @@ def write_sample_csv(path, seed: int = SAMPLE_SEED, duration_s: float = SAMPLE_D
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m arm_bringup.sample_log",
+    """``python -m arm_bringup.logs.sample``: write the sample; 0 on success, 2 on bad input."""
+    parser = argparse.ArgumentParser(prog="python -m arm_bringup.logs.sample",
                                      description="Write the SYNTHETIC sample collective log.")
     parser.add_argument("-o", "--output", type=Path, default=Path("bags") / SAMPLE_FILE_NAME,
                         help=f"output CSV (default: bags/{SAMPLE_FILE_NAME})")
