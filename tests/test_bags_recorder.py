@@ -215,6 +215,7 @@ def js_numbers(bag: BagReader, topic: str) -> list[int]:
             for m in bag.messages([topic])]
 
 
+@pytest.mark.ros
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 def test_signal_finishes_a_complete_bag(run, tmp_path, sig):
     n = 1500
@@ -235,6 +236,7 @@ def test_signal_finishes_a_complete_bag(run, tmp_path, sig):
     assert report.ok, report.problems
 
 
+@pytest.mark.ros
 def test_kill_9_recorder_then_reindex(run, tmp_path):
     n = 1500
     out_dir = tmp_path / "rec"
@@ -257,6 +259,7 @@ def test_kill_9_recorder_then_reindex(run, tmp_path):
     assert verify(out_dir).ok
 
 
+@pytest.mark.ros
 def test_selection_regex_all_and_offered_qos(run, tmp_path):
     spec = [{"topic": "/t/a/joints", "type": "js", "subs": 2},
             {"topic": "/t/b/matrix", "type": "arr", "reliable": False, "subs": 1},
@@ -298,6 +301,7 @@ def test_selection_regex_all_and_offered_qos(run, tmp_path):
     assert verify(tmp_path / "all").ok
 
 
+@pytest.mark.ros
 def test_use_sim_time_logs_at_clock_time(run, tmp_path):
     out_dir = tmp_path / "sim"
     rec = run.recorder("/arm/joint_states", "-o", str(out_dir), "--use-sim-time")
@@ -312,6 +316,7 @@ def test_use_sim_time_logs_at_clock_time(run, tmp_path):
     assert all(m.publish_time_ns > 1_600_000_000 * 10**9 for m in messages)  # source time
 
 
+@pytest.mark.ros
 def test_bad_arguments_are_one_line_errors(run, tmp_path):
     (tmp_path / "busy").mkdir()
     (tmp_path / "busy" / "x").write_text("")

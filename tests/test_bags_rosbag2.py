@@ -564,6 +564,7 @@ def _ros(domain_id: int, monkeypatch):
         rclpy.try_shutdown(context=ctx)
 
 
+@pytest.mark.ros
 def test_arm_play_replays_the_v4_talker_bag(monkeypatch):
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
     from rcl_interfaces.msg import Log

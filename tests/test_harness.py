@@ -94,6 +94,7 @@ def run_and_collect(token: str, count: int = 30) -> dict:
     return {"handle": g, "js": js, "relayed": relayed, "pids": pids, "domain": g.domain_id}
 
 
+@pytest.mark.ros
 def test_graph_is_launched_collected_and_torn_down():
     token = uuid.uuid4().hex
     out = run_and_collect(token)
@@ -107,6 +108,7 @@ def test_graph_is_launched_collected_and_torn_down():
     assert g.collector.closed and not g.collector.context.ok()
 
 
+@pytest.mark.ros
 def test_two_runs_in_parallel_do_not_cross_talk():
     tokens = [uuid.uuid4().hex for _ in range(2)]
     results, errors = {}, []
@@ -133,6 +135,7 @@ def test_two_runs_in_parallel_do_not_cross_talk():
         assert all(gone(pid) for pid in out["pids"].values())
 
 
+@pytest.mark.ros
 def test_teardown_happens_when_the_test_body_fails():
     with pytest.raises(ZeroDivisionError):
         with launch_graph(talker_relay("boom"), wait_for_topics=TOPICS, timeout=60) as g:
@@ -144,6 +147,7 @@ def test_teardown_happens_when_the_test_body_fails():
     assert g.collector.closed
 
 
+@pytest.mark.ros
 def test_topic_that_never_appears_times_out_naming_it():
     # the talker's topic is waited for first, with a generous timeout: the short one below
     # then only ever runs out on the missing topic, however slowly the nodes start
@@ -157,6 +161,7 @@ def test_topic_that_never_appears_times_out_naming_it():
     assert "'/test/joint_states'" not in message.split("(topics seen")[0]  # that one was ready
 
 
+@pytest.mark.ros
 def test_a_node_dying_during_the_wait_fails_fast_naming_it():
     graph = Graph(name="dies-early", nodes=[
         NodeSpec("talker", script=str(HELPERS / "token_talker.py")),
@@ -176,6 +181,7 @@ def test_a_node_dying_during_the_wait_fails_fast_naming_it():
     assert len(pids) == 2 and all(gone(pid) for pid in pids)
 
 
+@pytest.mark.ros
 def test_a_node_dying_during_the_test_aborts_waits():
     from std_msgs.msg import String
 
@@ -198,6 +204,7 @@ def test_a_node_dying_during_the_test_aborts_waits():
         assert g.processes_alive() == []  # the launcher stopped the talker already
 
 
+@pytest.mark.ros
 def test_leaving_the_block_after_a_crash_raises():
     graph = Graph(name="dies-in-body", nodes=[
         NodeSpec("crasher", script=str(HELPERS / "crasher.py"), parameters={"crash_after": 1.0}),
@@ -210,6 +217,7 @@ def test_leaving_the_block_after_a_crash_raises():
     assert g.processes_alive() == []
 
 
+@pytest.mark.ros
 def test_wait_for_a_topic_that_is_not_collected_is_an_error():
     with launch_graph(talker_relay("x"), wait_for_topics=[Topic(JS, collect=False)],
                       timeout=60) as g:
@@ -222,6 +230,7 @@ FIXTURE_TOKEN = uuid.uuid4().hex
 launched = graph_fixture(lambda: talker_relay(FIXTURE_TOKEN), TOPICS, timeout=60)
 
 
+@pytest.mark.ros
 def test_pytest_fixture_factory(launched):
     msgs = launched.collector.wait_for(RELAYED, 5, timeout=30)
     assert_relayed_messages(msgs, FIXTURE_TOKEN)
@@ -276,6 +285,7 @@ def player_recorder_run(tmp: Path, run: int) -> dict:
             "result": result, "pids": pids, "out": tmp / f"out_{run}"}
 
 
+@pytest.mark.ros
 def test_player_and_recorder_twice_in_parallel(tmp_path):
     from arm_rostools.bags import BagReader
 
@@ -309,6 +319,7 @@ def test_player_and_recorder_twice_in_parallel(tmp_path):
         assert all(gone(pid) for pid in out["pids"].values())
 
 
+@pytest.mark.ros
 def test_yaml_graph_with_namespace_remappings_and_parameters(tmp_path):
     """A graph file: parameters reach the node, remappings and namespaces apply."""
     token = uuid.uuid4().hex

@@ -163,6 +163,7 @@ graph = graph_fixture(
     scope="module", timeout=60)
 
 
+@pytest.mark.ros
 def test_topic_list(graph):
     out = io.StringIO()
     topics = it.topic_list(domain_id=graph.domain_id, show_types=True, out=out)
@@ -173,6 +174,7 @@ def test_topic_list(graph):
     assert dict(topics)[JS] == ["sensor_msgs/msg/JointState"]
 
 
+@pytest.mark.ros
 def test_node_list_shows_graph_nodes_not_hidden_ones(graph):
     out = io.StringIO()
     nodes = it.node_list(domain_id=graph.domain_id, out=out)
@@ -183,6 +185,7 @@ def test_node_list_shows_graph_nodes_not_hidden_ones(graph):
     assert any(n.startswith("/_arm_test_collector_") for n in hidden)
 
 
+@pytest.mark.ros
 def test_echo_once_prints_a_message_as_yaml(graph):
     out = io.StringIO()
     assert it.topic_echo(JS, domain_id=graph.domain_id, once=True, out=out) == 1
@@ -196,6 +199,7 @@ def test_echo_once_prints_a_message_as_yaml(graph):
     assert msg["velocity"] == [-float(n)] * 7 and msg["effort"] == []
 
 
+@pytest.mark.ros
 def test_echo_field_and_count(graph):
     out = io.StringIO()
     it.topic_echo(RELAYED, domain_id=graph.domain_id, field="header.frame_id", count=3, out=out)
@@ -210,6 +214,7 @@ def test_echo_field_and_count(graph):
                       out=io.StringIO())
 
 
+@pytest.mark.ros
 def test_hz_reports_the_publishing_rate(graph):
     """The talker's timer runs at 50 Hz. The measured receive rate is a property of this
     shared machine's scheduling, not of our code, so the band is wide (+-30 %): it catches a
@@ -225,6 +230,7 @@ def test_hz_reports_the_publishing_rate(graph):
     assert last.min_delta <= 1.0 / last.rate <= last.max_delta
 
 
+@pytest.mark.ros
 def test_unknown_topic_is_a_one_line_error(graph):
     with pytest.raises(TopicNotFoundError) as info:
         it.topic_echo("/no/such/topic", domain_id=graph.domain_id, timeout=1.0,
@@ -243,6 +249,7 @@ def _cli(graph, *args, timeout=60):
                           env=graph.env, capture_output=True, text=True, timeout=timeout)
 
 
+@pytest.mark.ros
 def test_cli_joins_the_domain_from_the_environment(graph):
     """The CLI as a user runs it: ROS_DOMAIN_ID in the environment, separate process."""
     res = _cli(graph, "topic", "echo", JS, "--once", "--field", "header.frame_id")

@@ -218,6 +218,7 @@ def test_missing_and_unreadable_graph_files(tmp_path):
         Graph.from_yaml(binary)
 
 
+@pytest.mark.ros
 def test_cli_bad_graph_exits_2_with_one_line(tmp_path):
     path = tmp_path / "bad.yaml"
     path.write_text("nodes:\n  - {name: a, module: os, colour: red}\n")
@@ -253,6 +254,7 @@ def _plain(name, *args, **kw):
     return NodeSpec(name, script=PLAIN, args=list(args), **kw)
 
 
+@pytest.mark.ros
 def test_output_is_forwarded_with_node_prefix(capfd):
     default_sink("talker", "stdout", "hello")
     default_sink("talker", "stderr", "oops")
@@ -279,6 +281,7 @@ def test_output_is_forwarded_with_node_prefix(capfd):
     assert all(gone(pid) for pid in run.pids.values())
 
 
+@pytest.mark.ros
 def test_node_environment_is_isolated_and_extended(tmp_path):
     script = tmp_path / "env_dump.py"
     script.write_text("import os\nfor k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE',"
@@ -302,6 +305,7 @@ def test_node_environment_is_isolated_and_extended(tmp_path):
                                "GRAPH_VAR g", "NODE_VAR n", "DROPPED None", "pgid_is_pid True"]
 
 
+@pytest.mark.ros
 def test_crashing_ros_node_stops_the_graph_and_is_named():
     """A ROS node dies with exit code 3: launch() returns non-zero naming it, the talker is
     stopped (by SIGINT, cleanly) and no process is left. The crasher crashes 0.5 s after the
@@ -331,6 +335,7 @@ def test_crashing_ros_node_stops_the_graph_and_is_named():
     assert all(gone(pid) for pid in pids.values())
 
 
+@pytest.mark.ros
 def test_crash_result_through_graph_run():
     sink = Sink()
     graph = Graph([_plain("steady"), _plain("dies", "--exit-after", "0.3", "--code", "7"),
@@ -348,6 +353,7 @@ def test_crash_result_through_graph_run():
     assert run.processes_alive() == []
 
 
+@pytest.mark.ros
 def test_stop_escalates_sigint_sigterm_sigkill():
     graph = Graph([_plain("polite"), _plain("deaf_int", "--ignore", "SIGINT"),
                    _plain("deaf_both", "--ignore", "SIGINT,SIGTERM")])
@@ -364,6 +370,7 @@ def test_stop_escalates_sigint_sigterm_sigkill():
     assert run.processes_alive() == []
 
 
+@pytest.mark.ros
 def test_process_groups_are_swept():
     """Grandchildren die with their node: on stop, and when the node exits by itself."""
     sink = Sink()
@@ -387,6 +394,7 @@ def test_process_groups_are_swept():
     assert run.processes_alive() == []
 
 
+@pytest.mark.ros
 def test_shutdown_policy_ends_graph_successfully():
     graph = Graph([_plain("worker"), _plain("job", "--exit-after", "0.3", on_exit="shutdown")])
     with DomainLease() as lease:
@@ -442,6 +450,7 @@ nodes:
 """
 
 
+@pytest.mark.ros
 def test_ctrl_c_of_arm_launch_stops_every_node(tmp_path):
     proc, lines, threads = _launcher_process(tmp_path, GRAPH_OF_TWO)
     try:
@@ -463,6 +472,7 @@ def test_ctrl_c_of_arm_launch_stops_every_node(tmp_path):
     assert re.search(r"ROS_DOMAIN_ID=\d+ \(localhost discovery\)", "\n".join(lines))
 
 
+@pytest.mark.ros
 def test_nodes_do_not_outlive_a_killed_launcher(tmp_path):
     """SIGKILL of the launcher: each node notices its watch pipe closing and interrupts its
     process group (grandchildren included)."""
@@ -492,6 +502,7 @@ def _python_m_launch(*args):
                           capture_output=True, text=True, timeout=60)
 
 
+@pytest.mark.ros
 def test_python_m_launch_runs_a_graph_to_its_end(tmp_path):
     path = tmp_path / "graph.yaml"
     path.write_text(f"""\
@@ -512,6 +523,7 @@ nodes:
     assert err[-1] == "[launch] graph 'standalone' stopped: node 'job' finished"
 
 
+@pytest.mark.ros
 def test_python_m_launch_exit_codes_of_a_failing_node_and_a_bad_graph(tmp_path):
     path = tmp_path / "graph.yaml"
     path.write_text(f"nodes:\n  - {{name: job, script: {PLAIN}, args: [--exit-after, 0, "

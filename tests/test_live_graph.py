@@ -17,6 +17,8 @@ from arm_bringup.live import run
 
 from conftest import short_log, unreachable_cockpit
 
+pytestmark = pytest.mark.ros
+
 
 def _kinematics(bag: Path) -> dict[int, np.ndarray]:
     out = {}

@@ -68,6 +68,7 @@ def test_settings_reach_only_the_stages_that_have_them(extended):
     assert ik.build(settings).config.preset == "ectomorph"
 
 
+@pytest.mark.ros
 def test_an_added_stage_runs_in_the_batch_and_the_live_path(extended, tmp_path):
     log = short_log(tmp_path, 100)  # 1 s at 100 Hz -> 991 samples at 1 kHz
     batch = process(log, tmp_path / "batch", pipeline=extended)

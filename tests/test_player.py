@@ -467,6 +467,7 @@ def _finish(proc, timeout=30.0):
     return proc.returncode, out, err
 
 
+@pytest.mark.ros
 def test_live_csv_every_message_byte_identical_in_order_with_clock(tmp_path, monkeypatch):
     from rosgraph_msgs.msg import Clock
 
@@ -512,6 +513,7 @@ def _clock_sub_qos():
                       reliability=ReliabilityPolicy.BEST_EFFORT)
 
 
+@pytest.mark.ros
 def test_live_services_pause_resume_play_next_and_rate(tmp_path, monkeypatch):
     from rcl_interfaces.msg import Parameter as ParamMsg, ParameterType, ParameterValue
     from rcl_interfaces.srv import SetParameters
@@ -563,6 +565,7 @@ def test_live_services_pause_resume_play_next_and_rate(tmp_path, monkeypatch):
     assert "rate 4" in out
 
 
+@pytest.mark.ros
 def test_live_player_stops_cleanly_on_sigterm_and_sigint(tmp_path, monkeypatch):
     import signal
     _write_bag(tmp_path / "bag", n=20, period_ms=1000.0)  # 20 s: would outlive the test
@@ -589,6 +592,7 @@ def test_live_player_stops_cleanly_on_sigterm_and_sigint(tmp_path, monkeypatch):
             assert "stopped" in out and "Traceback" not in err
 
 
+@pytest.mark.ros
 def test_live_subscriber_wait_times_out_with_exit_1(tmp_path):
     _write_bag(tmp_path / "bag", n=3)
     with DomainLease() as lease:
@@ -610,6 +614,7 @@ def _arm(args, env=None):
                           capture_output=True, text=True, timeout=60)
 
 
+@pytest.mark.ros
 @pytest.mark.parametrize("case", ["missing", "corrupt", "unknown_topic", "bad_csv"])
 def test_cli_bad_input_one_line_exit_2(tmp_path, case):
     if case == "missing":
@@ -634,6 +639,7 @@ def test_cli_bad_input_one_line_exit_2(tmp_path, case):
     assert "Traceback" not in result.stderr and result.stdout == ""
 
 
+@pytest.mark.ros
 def test_player_entry_bad_input_one_line_exit_2(tmp_path):
     _write_bag(tmp_path / "bag", n=3)
     with DomainLease() as lease:
@@ -646,6 +652,7 @@ def test_player_entry_bad_input_one_line_exit_2(tmp_path):
             assert r.returncode == 2 and len(lines) == 1 and needle in lines[0], r.stderr
 
 
+@pytest.mark.ros
 def test_cli_play_bag_end_to_end(tmp_path, monkeypatch):
     payloads = _write_bag(tmp_path / "bag", n=40, period_ms=2.0,
                           extra=["/other"])
@@ -679,6 +686,7 @@ def test_cli_play_bag_end_to_end(tmp_path, monkeypatch):
 FASTEST_LOSSLESS_RATE = 1000.0
 
 
+@pytest.mark.ros
 @pytest.mark.parametrize("rate, seconds, recorded_depth, extra", [
     (1.0, 3.0, None, {}),
     (FASTEST_LOSSLESS_RATE, 10.0, None, {}),
@@ -726,6 +734,7 @@ def test_round_trip_csv_import_bag_play_record_bag(tmp_path, rate, seconds, reco
     assert recorded == [data for _, data in imported]
 
 
+@pytest.mark.ros
 def test_blocked_publish_is_retried_not_lost(tmp_path, monkeypatch):
     """A keep-all writer whose history is full makes publish fail after blocking: the player
     retries the same sample (flow control) instead of dropping it or dying."""
@@ -750,6 +759,7 @@ def test_blocked_publish_is_retried_not_lost(tmp_path, monkeypatch):
     assert calls == [b"m0"] * 3 and player.publish_retries == 2
 
 
+@pytest.mark.ros
 def test_missing_message_type_is_a_player_error_naming_the_topic(monkeypatch):
     src = pl.PlaySource("mem", [pl.TopicInfo("/a", "no_such_pkg/msg/Nope")], _messages(), BAG0)
     with DomainLease() as lease, _ros(lease.domain_id, monkeypatch) as (node, _):
@@ -759,6 +769,7 @@ def test_missing_message_type_is_a_player_error_naming_the_topic(monkeypatch):
     assert "\n" not in str(err.value)
 
 
+@pytest.mark.ros
 def test_the_player_core_imports_without_rclpy():
     """The ROS-free modules (and a source loader importing play.source) stay light."""
     code = ("import sys; import arm_rostools.play, arm_rostools.play.playback, "
@@ -768,6 +779,7 @@ def test_the_player_core_imports_without_rclpy():
     assert result.returncode == 0, result.stderr
 
 
+@pytest.mark.ros
 def test_player_under_the_launcher_and_harness(tmp_path):
     """The player as a launched node: parameters through the launcher's params file, node name
     from the launcher (services follow it), the collector sees every payload, exit 0 ends the

@@ -25,6 +25,7 @@ def _arm(*args: str) -> subprocess.CompletedProcess:
                           text=True, timeout=300)
 
 
+@pytest.mark.slow
 def test_import_log_writes_the_trace_with_log_time_stamps(tmp_path):
     out, count = import_to_bag(SAMPLE, tmp_path / "sample")
     trace = import_log(SAMPLE)
@@ -113,6 +114,7 @@ def test_unreachable_grip_fails_cleanly_and_keeps_the_partial_output(tmp_path):
     assert diag["/diagnostics"] == 1 and diag["/arm/joint_kinematics"] == 0
 
 
+@pytest.mark.slow
 def test_shipped_sample_residuals_and_rates():
     """Issue 4: on the whole shipped sample (60 s at 1 kHz), hand constraint residuals <= 1e-9
     at all three levels for every sample, and the rates consistent with the positions (the

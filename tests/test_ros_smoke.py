@@ -5,7 +5,11 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from arm_rostools.ros_env import DomainLease, ros_environment
+
+pytestmark = pytest.mark.ros
 
 HELPERS = Path(__file__).parent / "ros_helpers"
 
