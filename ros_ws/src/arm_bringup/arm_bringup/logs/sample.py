@@ -18,10 +18,7 @@ Regenerate the shipped file (byte-identical for the pinned numpy)::
 
     python -m arm_bringup.logs.sample -o bags/liverpool_collective_sample.csv
 
-The file's own header comment still names the module's former path, ``arm_bringup.sample_log``
-(:func:`sample_csv_text` writes it that way): changing those words changes the shipped file's
-bytes, its SHA-256 and the provenance of every bag made from it. ``docs/log_format.md``
-("The shipped sample").
+See ``docs/log_format.md`` ("The shipped sample").
 """
 
 from __future__ import annotations
@@ -138,12 +135,12 @@ def sample_csv_text(seed: int = SAMPLE_SEED, duration_s: float = SAMPLE_DURATION
         "logs used by the thesis (section 4.3.1, Fig. 38) are not public; this file only imitates",
         "their shape (60 s, about -6 % .. +5 % of travel, pilot corrections for 25 s, then a",
         "manoeuvre).",
-        f"Made by arm_bringup.sample_log.synthesize_collective_log(seed={seed}, "
+        f"Made by arm_bringup.logs.sample.synthesize_collective_log(seed={seed}, "
         f"duration_s={duration_s:g}, rate_hz={rate_hz:g})",
         "(sum of smooth pulses and random low-frequency sinusoids, first-order heave model, white",
         f"measurement noise {NOISE_PERCENT:g} % and {NOISE_Z_M * 1000:g} mm, numpy default_rng"
         f" seed {seed}); regenerate with",
-        "  python -m arm_bringup.sample_log -o bags/liverpool_collective_sample.csv",
+        "  python -m arm_bringup.logs.sample -o bags/liverpool_collective_sample.csv",
         "Columns:",
         "  time               [s]",
         "  collective_percent [% of the 35 deg total lever travel, relative to the 50 % reference",
