@@ -6,7 +6,7 @@ sequences, fixed arrays, empty sequences, 1/2/4/8-byte alignment."""
 from __future__ import annotations
 
 import pytest
-from rclpy.serialization import deserialize_message, serialize_message
+from rclpy.serialization import deserialize_message
 
 from arm_rostools.cdr import CdrLayoutError, canonical, serialize
 from arm_rostools.msgtypes import type_name_of
