@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from contextlib import contextmanager
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -25,3 +26,29 @@ def unreachable_cockpit(tmp_path: Path) -> Path:
     assert "pivot_m: [-0.038, 0.109, -0.587]" in text
     far.write_text(text.replace("pivot_m: [-0.038, 0.109, -0.587]", "pivot_m: [0.4, 0.109, -0.587]"))
     return far
+
+
+@contextmanager
+def ros_node(domain_id: int, monkeypatch, name: str = "test_node"):
+    """An rclpy node and executor in this process, in their own context in ``domain_id`` with
+    localhost discovery; torn down on exit."""
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+
+    from arm_rostools.ros_env import ros_environment
+
+    for key, value in ros_environment(domain_id).items():
+        if key.startswith("ROS_") or key == "RMW_IMPLEMENTATION":
+            monkeypatch.setenv(key, value)
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=domain_id)
+    node = rclpy.create_node(name, context=ctx)
+    ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(node)
+    try:
+        yield node, ex
+    finally:
+        ex.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=ctx)

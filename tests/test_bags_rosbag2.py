@@ -17,7 +17,6 @@ import subprocess
 import sys
 import threading
 import time
-from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
@@ -27,6 +26,8 @@ from arm_rostools.bags.errors import BagCorruptError, BagDecodeError
 from arm_rostools.bags.schema import SEPARATOR, message_definition
 from arm_rostools.msgtypes import is_installed
 from arm_rostools.ros_env import DomainLease, ros_environment
+
+from conftest import ros_node
 
 DATA = Path(__file__).resolve().parent / "data" / "rosbag2"
 TALKER = DATA / "humble" / "talker"
@@ -541,27 +542,8 @@ def test_metadata_review_by_version():
 
 # =========================================================================== replay
 
-@contextmanager
-def _ros(domain_id: int, monkeypatch):
-    """An rclpy node in this process, in ``domain_id`` with localhost discovery (the
-    pattern of tests/test_player.py)."""
-    import rclpy
-    from rclpy.context import Context
-    from rclpy.executors import SingleThreadedExecutor
-    for key, value in ros_environment(domain_id).items():
-        if key.startswith("ROS_") or key == "RMW_IMPLEMENTATION":
-            monkeypatch.setenv(key, value)
-    ctx = Context()
-    rclpy.init(context=ctx, domain_id=domain_id)
-    node = rclpy.create_node("rosbag2_replay_test", context=ctx)
-    ex = SingleThreadedExecutor(context=ctx)
-    ex.add_node(node)
-    try:
-        yield node, ex
-    finally:
-        ex.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown(context=ctx)
+def _ros(domain_id: int, monkeypatch, name="rosbag2_replay_test"):
+    return ros_node(domain_id, monkeypatch, name)
 
 
 @pytest.mark.ros

@@ -9,7 +9,6 @@ import subprocess
 import sys
 import threading
 import time
-from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
@@ -21,6 +20,8 @@ from arm_rostools.play import (PlaybackClock, Playback, PlayMessage, PlayOptions
                                jitter_stats, load_source)
 from arm_rostools.qos_adapt import adapt_offer_to_recorded_offers as adapt_qos
 from arm_rostools.ros_env import DomainLease, ros_environment
+
+from conftest import ros_node
 
 MS = 1_000_000
 T0 = 5_000 * MS          # fake steady clock at construction
@@ -405,26 +406,8 @@ def _player_cmd(bag, **params):
     return cmd
 
 
-@contextmanager
 def _ros(domain_id: int, monkeypatch, name="player_test"):
-    """An rclpy node in this process, in ``domain_id`` with localhost discovery."""
-    import rclpy
-    from rclpy.context import Context
-    from rclpy.executors import SingleThreadedExecutor
-    for key, value in ros_environment(domain_id).items():
-        if key.startswith("ROS_") or key == "RMW_IMPLEMENTATION":
-            monkeypatch.setenv(key, value)
-    ctx = Context()
-    rclpy.init(context=ctx, domain_id=domain_id)
-    node = rclpy.create_node(name, context=ctx)
-    ex = SingleThreadedExecutor(context=ctx)
-    ex.add_node(node)
-    try:
-        yield node, ex
-    finally:
-        ex.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown(context=ctx)
+    return ros_node(domain_id, monkeypatch, name)
 
 
 def _spin_until(ex, cond, timeout, proc=None):
