@@ -346,3 +346,40 @@ nodes:
     assert_talker_messages(js, token)
     assert_relayed_messages(relayed, token)
     assert g.processes_alive() == []
+
+
+def test_a_topic_that_delivered_before_the_graph_ended_counts_as_ready():
+    """A short replay can finish (and end its graph) before the harness polls: the messages
+    the collector already holds prove the topic was ready; a topic that delivered nothing
+    is still reported."""
+    from types import SimpleNamespace
+
+    from arm_rostools.testing.harness import LaunchedGraph
+
+    class FakeCollector:
+        def __init__(self, counts):
+            self.counts = counts
+
+        def subscribe(self, *args, **kwargs):
+            pass
+
+        def subscribed(self, name):
+            return True
+
+        def count(self, name):
+            return self.counts.get(name, 0)
+
+        def publishers(self, name):
+            return []  # the publisher is gone with its graph
+
+        def subscribers(self, name):
+            return []
+
+    ended = SimpleNamespace(result=SimpleNamespace(reason="node 'player' finished",
+                                                   failed_node=None),
+                            graph=SimpleNamespace(name="replay"))
+    g = LaunchedGraph(ended, FakeCollector({"/a": 3}), 7, require_subscribers=False)
+    g.wait_for_topics([Topic("/a", "std_msgs/msg/String")], timeout=1.0)  # no exception
+    g = LaunchedGraph(ended, FakeCollector({}), 7, require_subscribers=False)
+    with pytest.raises(GraphFailed, match="before these topics were ready: /a"):
+        g.wait_for_topics([Topic("/a", "std_msgs/msg/String")], timeout=1.0)

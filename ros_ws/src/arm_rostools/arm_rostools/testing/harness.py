@@ -105,7 +105,7 @@ class LaunchedGraph:
     def wait_for_topics(self, topics: Iterable[Any], timeout: float = 30.0,
                         require_subscribers: bool | None = None) -> None:
         """Wait until each topic has publishers (+ subscribers) and, if collected, the
-        collector's subscription is matched; raise :class:`WaitTimeout` naming what is
+        collector's subscription is matched (or has already received a message); raise :class:`WaitTimeout` naming what is
         missing, or :class:`GraphFailed` as soon as a node dies."""
         default_subs = self.require_subscribers if require_subscribers is None \
             else require_subscribers
@@ -117,6 +117,11 @@ class LaunchedGraph:
         while pending:
             ended = self.run.result
             for name, t in list(pending.items()):
+                if t.collect and self.collector.subscribed(name) and self.collector.count(name):
+                    # a message arrived: the topic was ready, even if its publisher (and the
+                    # graph) already finished, as a short replay can before this poll
+                    del pending[name]
+                    continue
                 pubs = self.collector.publishers(name)
                 if not pubs:
                     continue
