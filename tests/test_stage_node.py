@@ -48,3 +48,44 @@ def test_generic_runner_errors(argv, message):
     r = _node("arm_pipeline.node", *argv)
     assert r.returncode == 2, r.stderr
     assert r.stderr.startswith(message) and r.stderr.count("\n") == 1, r.stderr
+
+
+def test_acknowledgement_wait_survives_a_shutdown_during_the_wait(monkeypatch):
+    """SIGINT shuts the context down at any moment; if it lands inside wait_for_all_acked,
+    rclpy raises 'publisher's context is invalid': the node base must end quietly then (it
+    exited 1 with a traceback once in a fresh-clone run), and still raise while running."""
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.impl.implementation_singleton import rclpy_implementation
+
+    from arm_ik.stage import IKStage
+    from arm_pipeline.node import StageNode
+
+    class ShutsDownThenFails:
+        def __init__(self, ctx, shut):
+            self.ctx, self.shut = ctx, shut
+
+        def wait_for_all_acked(self, timeout):
+            if self.shut:
+                self.ctx.try_shutdown()
+            raise rclpy_implementation.RCLError("publisher's context is invalid")
+
+    with DomainLease() as lease:
+        for key, value in ros_environment(lease.domain_id).items():
+            if key.startswith("ROS_"):
+                monkeypatch.setenv(key, value)
+        ctx = Context()
+        rclpy.init(context=ctx, domain_id=lease.domain_id)
+        node = StageNode(IKStage, context=ctx)
+        try:
+            real = node.pubs
+            node.pubs = {"/x": ShutsDownThenFails(ctx, shut=False)}
+            with pytest.raises(rclpy_implementation.RCLError):
+                node.wait_for_acknowledgements(0.1)  # a real error while running is not hidden
+            node.pubs = {"/x": ShutsDownThenFails(ctx, shut=True), "/y": None}
+            node.wait_for_acknowledgements(0.1)  # returns: shut down under us
+            assert not ctx.ok()
+            node.pubs = real
+        finally:
+            node.destroy_node()
+            rclpy.try_shutdown(context=ctx)

@@ -105,11 +105,20 @@ class StageNode(Node):
             self._publish(DIAGNOSTICS, self.stage.report())
 
     def wait_for_acknowledgements(self, timeout_s: float = 2.0) -> None:
-        """Until every reliable subscriber acknowledged what this node published."""
+        """Until every reliable subscriber acknowledged what this node published, or the
+        context is shut down (a SIGINT can do that at any moment, also during the wait)."""
         from rclpy.duration import Duration
+        from rclpy.impl.implementation_singleton import rclpy_implementation
 
         for pub in self.pubs.values():
-            pub.wait_for_all_acked(Duration(seconds=timeout_s))
+            if not self.context.ok():
+                return
+            try:
+                pub.wait_for_all_acked(Duration(seconds=timeout_s))
+            except rclpy_implementation.RCLError:
+                if self.context.ok():
+                    raise
+                return  # shut down under us: nothing left to wait for
 
     def summary(self) -> str:
         return (f"{self.stage.summary()}; sent "
@@ -144,8 +153,7 @@ def run_stage_node(stage_type: type[SampleStage], args: list[str] | None = None,
         pass
     finally:
         if node is not None:
-            if node.context.ok():  # after SIGINT the context is already shut down
-                node.wait_for_acknowledgements()
+            node.wait_for_acknowledgements()
             print(f"{stage_type.name}: {node.summary()}", flush=True)
             node.destroy_node()
         rclpy.try_shutdown()

@@ -353,8 +353,15 @@ class TracePlayer(Node):
         for topic, pub in self._topic_pubs.items():
             while True:
                 left = deadline - time.monotonic()
-                if pub.wait_for_all_acked(Duration(nanoseconds=int(
-                        max(0.0, min(0.1, left)) * NS_PER_S))):
+                try:
+                    acked = pub.wait_for_all_acked(Duration(nanoseconds=int(
+                        max(0.0, min(0.1, left)) * NS_PER_S)))
+                except self._RCLError:
+                    if self.context.ok():
+                        raise
+                    self.acked = False  # SIGINT shut the context down during the wait
+                    return
+                if acked:
                     break
                 if left <= 0 or self.playback.stopped:
                     self.acked = False
