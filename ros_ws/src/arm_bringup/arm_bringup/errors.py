@@ -1,7 +1,8 @@
 """Exception types of arm_bringup (log import, batch and live assembly, the CLI).
 
-Every error raised for bad user input (a malformed log, a bad parameter) is an :class:`ArmBringupError`, so that the ``arm`` CLI can turn it into a
-one-line message and exit code 2 without catching unrelated bugs. ``str(error)`` is that line.
+Every error raised for bad user input (a malformed log, a bad parameter) is an
+:class:`ArmBringupError`, so that the ``arm`` CLI can turn it into a one-line message and exit
+code 2 without catching unrelated bugs. ``str(error)`` is that line.
 """
 
 from __future__ import annotations

@@ -89,7 +89,8 @@ class StageNode(Node):
         except self._sample_errors as exc:
             self.failed = exc
             self._publish(DIAGNOSTICS, self.stage.error_report(exc))
-            self.get_logger().error(f"sample at {self.stage.last_stamp_ns or 0:d} ns: {exc}")
+            stamp_s = (self.stage.last_stamp_ns or 0) * 1e-9
+            self.get_logger().error(f"sample at {stamp_s:.6f} s: {exc}")
             return
         for topic, payload in outputs:
             self._publish(topic, payload)
