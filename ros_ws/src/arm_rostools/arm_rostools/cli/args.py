@@ -1,4 +1,5 @@
-"""argparse types shared by the verbs: numbers with a range, one wording for every error."""
+"""argparse pieces shared by the verbs: numbers with a range (one wording for every error) and
+the options several verbs take."""
 
 from __future__ import annotations
 
@@ -7,7 +8,8 @@ import math
 from collections.abc import Callable
 
 
-def _ranged(kind: type, accept: Callable[[float], bool], requirement: str) -> Callable[[str], float]:
+def _ranged(kind: type, accept: Callable[[float], bool],
+            requirement: str) -> Callable[[str], float]:
     noun = "an integer" if kind is int else "a number"
 
     def parse(text: str):
@@ -33,3 +35,10 @@ positive_int = _ranged(int, lambda v: v > 0, "a positive integer")
 non_negative_int = _ranged(int, lambda v: v >= 0, "a non-negative integer")
 #: A ROS domain id (0..232).
 domain_id = _ranged(int, lambda v: 0 <= v <= 232, "a ROS domain id 0..232")
+
+
+def add_spin_time(parser: argparse.ArgumentParser, default: float) -> None:
+    """``--spin-time S``: how long a listing lets discovery run before it prints."""
+    parser.add_argument("--spin-time", type=seconds, default=default, metavar="S",
+                        help=f"discovery time before printing (default {default:g} s: localhost "
+                             "discovery sometimes needs up to ~3 s to find every node)")

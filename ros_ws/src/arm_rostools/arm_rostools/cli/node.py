@@ -28,9 +28,7 @@ def register(subparsers) -> None:
     nl = nsub.add_parser("list", help="list nodes", description="Print the node names.")
     nl.add_argument("-a", "--all", action="store_true", help="also list hidden nodes")
     nl.add_argument("-c", "--count-nodes", action="store_true", help="only print how many")
-    nl.add_argument("--spin-time", type=argtypes.seconds, default=it.DEFAULT_SPIN_TIME, metavar="S",
-                    help=f"discovery time before printing (default {it.DEFAULT_SPIN_TIME:g} s: "
-                         "localhost discovery sometimes needs up to ~3 s to find every node)")
+    argtypes.add_spin_time(nl, it.DEFAULT_SPIN_TIME)
     nl.set_defaults(func=cmd_node_list)
 
 

@@ -34,9 +34,7 @@ def register(subparsers) -> None:
     ls.add_argument("-c", "--count-topics", action="store_true", help="only print how many")
     ls.add_argument("--include-hidden-topics", action="store_true",
                     help="also list hidden topics (a name component starting with _)")
-    ls.add_argument("--spin-time", type=argtypes.seconds, default=it.DEFAULT_SPIN_TIME, metavar="S",
-                    help=f"discovery time before printing (default {it.DEFAULT_SPIN_TIME:g} s: "
-                         "localhost discovery sometimes needs up to ~3 s to find every node)")
+    argtypes.add_spin_time(ls, it.DEFAULT_SPIN_TIME)
     ls.set_defaults(func=cmd_topic_list)
 
     echo = tsub.add_parser("echo", help="print messages of a topic as YAML",
