@@ -52,3 +52,13 @@ def ros_node(domain_id: int, monkeypatch, name: str = "test_node"):
         ex.shutdown()
         node.destroy_node()
         rclpy.try_shutdown(context=ctx)
+
+
+def bag_payloads(bag: Path, topics) -> dict[str, list[bytes]]:
+    """Serialized messages per topic of a bag, in bag (log time) order."""
+    from arm_rostools.bags import BagReader
+
+    out: dict[str, list[bytes]] = {t: [] for t in topics}
+    for m in BagReader(bag).messages(list(topics)):
+        out[m.topic].append(bytes(m.data))
+    return out

@@ -15,7 +15,7 @@ from arm_rostools.bags import BagReader, verify
 from arm_bringup.batch import process
 from arm_bringup.live import run
 
-from conftest import short_log, unreachable_cockpit
+from conftest import bag_payloads, short_log, unreachable_cockpit
 
 pytestmark = pytest.mark.ros
 
@@ -27,14 +27,6 @@ def _kinematics(bag: Path) -> dict[int, np.ndarray]:
         p = msg.points[0]
         out[msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec] = np.r_[
             p.positions, p.velocities, p.accelerations]
-    return out
-
-
-def _payloads(bag: Path, topics) -> dict[str, list[bytes]]:
-    """Serialized messages per topic, in bag (log time) order."""
-    out: dict[str, list[bytes]] = {t: [] for t in topics}
-    for m in BagReader(bag).messages(list(topics)):
-        out[m.topic].append(bytes(m.data))
     return out
 
 
@@ -60,7 +52,7 @@ def test_live_graph_records_every_sample_and_equals_the_batch_path(batch, tmp_pa
     worst = max(float(np.max(np.abs(got[k] - expected[k]))) for k in got)
     assert worst == 0.0, worst
     # stronger: the live nodes publish the very bytes the batch path writes
-    assert _payloads(summary.output, summary.per_sample) == _payloads(batch_bag,
+    assert bag_payloads(summary.output, summary.per_sample) == bag_payloads(batch_bag,
                                                                       summary.per_sample)
     assert verify(summary.output).ok
     _decodes_in_rosbags(summary.output)

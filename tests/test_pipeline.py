@@ -13,9 +13,9 @@ import pytest
 from arm_bringup.batch import process
 from arm_bringup.live import run
 from arm_bringup.stages import PIPELINE, Pipeline, PipelineDescriptionError, StageEntry
-from arm_rostools.bags import BagReader, verify
+from arm_rostools.bags import verify
 
-from conftest import short_log
+from conftest import bag_payloads, short_log
 
 HELPERS = Path(__file__).parent / "ros_helpers"
 PASSTHROUGH = "/test/passthrough"
@@ -32,13 +32,6 @@ def extended(monkeypatch):
                              "args": ["passthrough_stage:PassThroughStage"],
                              "env": {"PYTHONPATH": path}})
     return PIPELINE.extended(entry)
-
-
-def _payloads(bag: Path, topics) -> dict[str, list[bytes]]:
-    out: dict[str, list[bytes]] = {t: [] for t in topics}
-    for m in BagReader(bag).messages(list(topics)):
-        out[m.topic].append(bytes(m.data))
-    return out
 
 
 def test_the_description_derives_topics_checks_and_errors(extended):
@@ -74,7 +67,7 @@ def test_an_added_stage_runs_in_the_batch_and_the_live_path(extended, tmp_path):
     batch = process(log, tmp_path / "batch", pipeline=extended)
     n = batch.counts["/inceptor/collective"]
     assert n == 991 and batch.counts[PASSTHROUGH] == n
-    b = _payloads(batch.output, extended.per_sample_topics())
+    b = bag_payloads(batch.output, extended.per_sample_topics())
     assert b[PASSTHROUGH] == b["/arm/joint_kinematics"]  # passed through unchanged
     assert [s.name for s in batch.stages] == ["arm_ik", "passthrough"]
     assert dataclasses.astuple(batch.stage("passthrough").stats) == (n, n, 0)
@@ -82,5 +75,5 @@ def test_an_added_stage_runs_in_the_batch_and_the_live_path(extended, tmp_path):
     live = run(log, tmp_path / "live", rate=1000.0, pipeline=extended)
     assert not live.problems, live.text()
     assert live.counts[PASSTHROUGH] == n and PASSTHROUGH in live.text()
-    assert _payloads(live.output, extended.per_sample_topics()) == b
+    assert bag_payloads(live.output, extended.per_sample_topics()) == b
     assert verify(live.output).ok and verify(batch.output).ok

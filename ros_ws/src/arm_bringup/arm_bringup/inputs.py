@@ -27,12 +27,18 @@ from arm_rostools.bags import qos as bag_qos
 from .logs import CollectiveTrace, import_log
 
 
-def trace_messages(trace: CollectiveTrace) -> Iterator[tuple[int, bytes]]:
-    """``(stamp_ns, serialized JointTrajectory)`` for every sample of ``trace``, in time order."""
+def trace_samples(trace: CollectiveTrace) -> Iterator[CollectiveSample]:
+    """Every sample of ``trace`` as the topic carries it (stamp [ns], SI floats), in order."""
     stamps = trace.stamps_ns
     for k in range(len(trace)):
-        yield int(stamps[k]), collective.encode(CollectiveSample(
-            int(stamps[k]), trace.angle[k], trace.rate[k], trace.acceleration[k]))
+        yield CollectiveSample(int(stamps[k]), float(trace.angle[k]), float(trace.rate[k]),
+                               float(trace.acceleration[k]))
+
+
+def trace_messages(trace: CollectiveTrace) -> Iterator[tuple[int, bytes]]:
+    """``(stamp_ns, serialized JointTrajectory)`` for every sample of ``trace``, in time order."""
+    for sample in trace_samples(trace):
+        yield sample.stamp_ns, collective.encode(sample)
 
 
 def samples_to_trace(samples: Iterable[CollectiveSample],
@@ -78,8 +84,9 @@ def read_collective(path: str | os.PathLike, rate_hz: float = 1000.0) -> Collect
     path = Path(path)
     if path.suffix.lower() == ".csv":
         trace = import_log(path, rate_hz=rate_hz)
-        return CollectiveInput.from_payloads(path, (data for _, data in trace_messages(trace)),
-                                             trace.source)
+        # the samples are at hand: encode each, no need to decode the bytes again
+        return CollectiveInput(path, [(s, collective.encode(s)) for s in trace_samples(trace)],
+                               dict(trace.source))
     bag = BagReader(path)
     return CollectiveInput.from_payloads(path, (m.data for m in bag.messages([collective.TOPIC])),
                                          bag.custom_metadata)
