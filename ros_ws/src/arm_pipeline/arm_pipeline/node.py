@@ -22,6 +22,7 @@ import sys
 
 from rclpy.node import Node
 
+from arm_rostools.acks import wait_for_all_acked
 from arm_rostools.drain import drain
 from arm_rostools.msgtypes import message_class
 from arm_rostools.objects import load_object
@@ -106,20 +107,11 @@ class StageNode(Node):
             self._publish(DIAGNOSTICS, self.stage.report())
 
     def wait_for_acknowledgements(self, timeout_s: float = 2.0) -> None:
-        """Until every reliable subscriber acknowledged what this node published, or the
-        context is shut down (a SIGINT can do that at any moment, also during the wait)."""
-        from rclpy.duration import Duration
-        from rclpy.impl.implementation_singleton import rclpy_implementation
-
+        """Until every reliable subscriber acknowledged what this node published (at most
+        ``timeout_s`` per publisher), or the context is shut down."""
         for pub in self.pubs.values():
-            if not self.context.ok():
+            if wait_for_all_acked(pub, timeout_s, self.context) is None:
                 return
-            try:
-                pub.wait_for_all_acked(Duration(seconds=timeout_s))
-            except rclpy_implementation.RCLError:
-                if self.context.ok():
-                    raise
-                return  # shut down under us: nothing left to wait for
 
     def summary(self) -> str:
         return (f"{self.stage.summary()}; sent "

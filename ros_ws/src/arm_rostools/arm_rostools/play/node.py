@@ -22,6 +22,7 @@ from typing import Any, Callable
 from rclpy.node import Node
 
 from .. import qos_adapt
+from ..acks import wait_for_all_acked
 from ..bags.errors import BagError
 from ..errors import MessageTypeError, ParameterError, RosToolsError
 from ..msgtypes import message_class
@@ -348,18 +349,13 @@ class TracePlayer(Node):
     def _wait_acked(self) -> None:
         """``Publisher.wait_for_all_acked`` for every publisher, in slices so that a stop
         (SIGINT/SIGTERM) ends the wait."""
-        from rclpy.duration import Duration
         deadline = time.monotonic() + self.wait_acked_timeout
         for topic, pub in self._topic_pubs.items():
             while True:
                 left = deadline - time.monotonic()
-                try:
-                    acked = pub.wait_for_all_acked(Duration(nanoseconds=int(
-                        max(0.0, min(0.1, left)) * NS_PER_S)))
-                except self._RCLError:
-                    if self.context.ok():
-                        raise
-                    self.acked = False  # SIGINT shut the context down during the wait
+                acked = wait_for_all_acked(pub, min(0.1, left), self.context)
+                if acked is None:  # SIGINT shut the context down
+                    self.acked = False
                     return
                 if acked:
                     break
