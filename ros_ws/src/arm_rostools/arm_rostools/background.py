@@ -1,8 +1,9 @@
-"""A node spinning in a thread of this process, in its own rclpy context and ROS domain.
+"""A node of this process in its own rclpy context and ROS domain, spun by a thread of its own
+or by the caller.
 
-Supervisors and test collectors watch a graph they started in other processes without
-touching the global rclpy context (the caller may have its own) and without an executor in
-the caller's thread. Discovery is localhost-only, as for every graph we start.
+Supervisors, test collectors and the inspection probe join a graph they did not start, or
+started in other processes, without touching the global rclpy context (the caller may have
+its own). Discovery is localhost-only, as for every graph we start.
 """
 
 from __future__ import annotations
@@ -15,15 +16,17 @@ _ids = itertools.count()
 
 
 class BackgroundNode:
-    """An rclpy node in its own context (domain ``domain_id``), spun by a daemon thread.
+    """An rclpy node in its own context (domain ``domain_id``) with its own executor.
 
     Args:
         domain_id: ROS_DOMAIN_ID of the graph to watch.
         name_prefix: Node name prefix; the process id and a counter make it unique. A name
             starting with ``_`` is hidden from ``arm node list``.
+        spin: Spin :attr:`executor` in a daemon thread (False: the caller spins it).
     """
 
-    def __init__(self, domain_id: int, name_prefix: str = "_arm_background") -> None:
+    def __init__(self, domain_id: int, name_prefix: str = "_arm_background", *,
+                 spin: bool = True) -> None:
         import rclpy
         from rclpy.context import Context
         from rclpy.executors import SingleThreadedExecutor
@@ -41,22 +44,23 @@ class BackgroundNode:
             self.node = rclpy.create_node(f"{name_prefix}_{os.getpid()}_{next(_ids)}",
                                           context=self.context, start_parameter_services=False,
                                           enable_rosout=False)
-            self._executor = SingleThreadedExecutor(context=self.context)
-            self._executor.add_node(self.node)
+            self.executor = SingleThreadedExecutor(context=self.context)
+            self.executor.add_node(self.node)
         except BaseException:
             self.context.try_shutdown()
             raise
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._spin, daemon=True,
                                         name=f"{name_prefix}-{self.domain_id}")
-        self._thread.start()
+        if spin:
+            self._thread.start()
 
     def _spin(self) -> None:
         from rclpy.executors import ExternalShutdownException
 
         while not self._stop.is_set():
             try:
-                self._executor.spin_once(timeout_sec=0.05)
+                self.executor.spin_once(timeout_sec=0.05)
             except ExternalShutdownException:
                 break
             except Exception:  # context shut down under us during close()
@@ -83,10 +87,11 @@ class BackgroundNode:
             return
         self._closed = True
         self._stop.set()
-        self._thread.join(timeout=5.0)
+        if self._thread.is_alive():
+            self._thread.join(timeout=5.0)
         try:
-            self._executor.remove_node(self.node)
-            self._executor.shutdown(timeout_sec=1.0)
+            self.executor.remove_node(self.node)
+            self.executor.shutdown(timeout_sec=1.0)
             self.node.destroy_node()
         finally:
             self.context.try_shutdown()

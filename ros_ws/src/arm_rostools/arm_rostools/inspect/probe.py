@@ -12,6 +12,7 @@ import os
 import time
 from typing import Any
 
+from ..background import BackgroundNode
 from ..errors import InspectError, MessageTypeError, TopicNotFoundError
 from ..msgtypes import message_class
 from ..names import is_hidden
@@ -42,25 +43,13 @@ class GraphProbe:
     """A hidden node in its own context, joined to ``domain_id`` (default: from the env)."""
 
     def __init__(self, domain_id: int | None = None) -> None:
-        import rclpy
-        from rclpy.context import Context
-        from rclpy.executors import SingleThreadedExecutor
-        from rclpy.signals import SignalHandlerOptions
-
-        self.domain_id = domain_from_env() if domain_id is None else int(domain_id)
-        os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-        os.environ.pop("ROS_STATIC_PEERS", None)
-        self.context = Context()
-        rclpy.init(context=self.context, domain_id=self.domain_id,
-                   signal_handler_options=SignalHandlerOptions.NO)
-        try:
-            self.node = rclpy.create_node(f"_arm_cli_{os.getpid()}", context=self.context,
-                                          start_parameter_services=False, enable_rosout=False)
-            self.executor = SingleThreadedExecutor(context=self.context)
-            self.executor.add_node(self.node)
-        except BaseException:
-            self.context.try_shutdown()
-            raise
+        domain = domain_from_env() if domain_id is None else int(domain_id)
+        # spun here, in the command's own loops (settle, wait_for_topic, echo, hz)
+        self._own = BackgroundNode(domain, "_arm_cli", spin=False)
+        self.domain_id = self._own.domain_id
+        self.context = self._own.context
+        self.node = self._own.node
+        self.executor = self._own.executor
 
     # graph queries
     def topics(self, include_hidden: bool = False) -> list[tuple[str, list[str]]]:
@@ -130,12 +119,7 @@ class GraphProbe:
         return name, cls, pubs
 
     def close(self) -> None:
-        try:
-            self.executor.remove_node(self.node)
-            self.executor.shutdown(timeout_sec=1.0)
-            self.node.destroy_node()
-        finally:
-            self.context.try_shutdown()
+        self._own.close()
 
     def __enter__(self) -> "GraphProbe":
         return self
