@@ -1,0 +1,82 @@
+"""Elementary rotations and small SO(3) helpers (numpy, right-handed, active rotations)."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+
+def rot_x(angle: float) -> NDArray[np.float64]:
+    """Rotation matrix about x by ``angle`` [rad]."""
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+def rot_y(angle: float) -> NDArray[np.float64]:
+    """Rotation matrix about y by ``angle`` [rad]."""
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def rot_z(angle: float) -> NDArray[np.float64]:
+    """Rotation matrix about z by ``angle`` [rad]."""
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def skew(w: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Cross-product matrix: ``skew(w) @ v == np.cross(w, v)``."""
+    return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+
+
+def rot_axis(axis: NDArray[np.float64], angle: float) -> NDArray[np.float64]:
+    """Rodrigues rotation about the unit vector ``axis`` by ``angle`` [rad]."""
+    k = skew(axis)
+    return np.eye(3) + np.sin(angle) * k + (1.0 - np.cos(angle)) * (k @ k)
+
+
+def log_so3(rotation: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Rotation vector (axis times angle, rad) of a rotation matrix; angle in [0, pi]."""
+    cos_angle = np.clip(0.5 * (np.trace(rotation) - 1.0), -1.0, 1.0)
+    angle = np.arccos(cos_angle)
+    w = 0.5 * np.array([rotation[2, 1] - rotation[1, 2], rotation[0, 2] - rotation[2, 0],
+                        rotation[1, 0] - rotation[0, 1]])
+    if angle < 1e-8:
+        return w
+    if np.pi - angle < 1e-6:
+        # Near pi the antisymmetric part vanishes: take the axis from the symmetric part.
+        b = 0.5 * (rotation + np.eye(3))
+        axis = b[np.argmax(np.diag(b))]
+        axis = axis / np.linalg.norm(axis)
+        return axis * angle
+    return w * (angle / np.sin(angle))
+
+
+def rpy_from_matrix(rotation: NDArray[np.float64]) -> tuple[float, float, float]:
+    r"""URDF roll, pitch, yaw of a rotation matrix: :math:`R = R_z(y) R_y(p) R_x(r)`.
+
+    Well conditioned everywhere: roll is taken from the last row, then yaw and pitch from
+    :math:`M = R R_x(r)^T = R_z(y) R_y(p)`, whose entries :math:`M_{01} = -\sin y`,
+    :math:`M_{11} = \cos y`, :math:`M_{20} = -\sin p`, :math:`M_{22} = \cos p` determine them
+    without the arcsin loss of accuracy near :math:`p = \pm 90°` (at the gimbal lock itself roll
+    is 0 and yaw takes the whole rotation about z).
+    """
+    r = np.asarray(rotation, dtype=float)
+    if np.hypot(r[2, 1], r[2, 2]) < 1e-300:
+        roll = 0.0
+    else:
+        roll = float(np.arctan2(r[2, 1], r[2, 2]))
+    c, s = np.cos(roll), np.sin(roll)
+    # M = R Rx(-roll): column 1 of Rx(-roll) is (0, c, -s), column 2 is (0, s, c).
+    m01 = r[0, 1] * c - r[0, 2] * s
+    m11 = r[1, 1] * c - r[1, 2] * s
+    m22 = r[2, 1] * s + r[2, 2] * c
+    yaw = float(np.arctan2(-m01, m11))
+    pitch = float(np.arctan2(-r[2, 0], m22))
+    return roll, pitch, yaw
+
+
+def nearest_rotation(matrix: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The rotation matrix closest to ``matrix`` in the Frobenius norm (polar decomposition)."""
+    u, _, vt = np.linalg.svd(np.asarray(matrix, dtype=float))
+    return u @ np.diag([1.0, 1.0, np.linalg.det(u @ vt)]) @ vt
