@@ -20,14 +20,16 @@ from functools import lru_cache
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import dynamics, muscle_law
-from .anthropometry import HAND, ArmParameters, build_parameters
+from . import kernels, muscle_law
+from .anthropometry import ArmParameters, build_parameters
 from .data import load_geometry, load_joints, load_muscles, load_presets
 from .errors import ArmModelError, UnknownPresetError, UnknownSideError
+from .kernels import batch as kbatch
+from .kernels import dynamics as kdyn
+from .kernels import kinematics as kkin
+from .kernels import muscles as kmus
+from .kernels.kinematics import Frames
 from .rotations import nearest_rotation
-from .kinematics import ChainGeometry, Frames, angular_bias, angular_jacobian, \
-    angular_jacobian_derivative, forward, point_bias, point_hessians, point_jacobians, \
-    projected_point_hessians
 
 #: Standard gravity [m/s^2], world -z.
 GRAVITY = np.array([0.0, 0.0, -9.80665])
@@ -84,9 +86,20 @@ class MuscleGeometry:
 
 
 def _as_vector(value: ArrayLike, size: int, what: str) -> NDArray[np.float64]:
-    arr = np.asarray(value, dtype=float)
+    arr = np.ascontiguousarray(value, dtype=float)
     if arr.shape != (size,):
         raise ArmModelError(f"{what} must have shape ({size},), got {arr.shape}")
+    return arr
+
+
+def _as_postures(value: ArrayLike, rows: int | None = None) -> NDArray[np.float64]:
+    """Joint values (7,) or a stack (N, 7) (exactly ``rows`` rows if given), contiguous."""
+    arr = np.ascontiguousarray(value, dtype=float)
+    if arr.shape == (7,) and rows is None:
+        return arr
+    if arr.ndim != 2 or arr.shape[1] != 7 or (rows is not None and arr.shape[0] != rows):
+        want = "(7,) or (N, 7)" if rows is None else f"({rows}, 7)"
+        raise ArmModelError(f"joint values must have shape {want}, got {arr.shape}")
     return arr
 
 
@@ -117,11 +130,10 @@ class ArmModel:
         # Internally always a right arm; the left arm lives in the mirrored cockpit.
         self._s = MIRROR if left else np.eye(3)
         self._s6 = MIRROR6 if left else np.eye(6)
-        self._chain = ChainGeometry.from_parameters(
-            params, self._s @ self.shoulder, self._s @ self.trunk_rotation @ self._s)
         self._gravity_r = self._s @ self.gravity
-        self._inertial = dynamics.InertialParameters(params.mass, params.inertia, params.com)
-        self._frames_cache: dict[bytes, Frames] = {}
+        #: The compiled kernels' view of this arm (internal right-arm world).
+        self.data = kernels.pack(params, self._s @ self.shoulder,
+                                 self._s @ self.trunk_rotation @ self._s, self._gravity_r)
 
     # ----------------------------------------------------------------- construction
     @classmethod
@@ -181,21 +193,12 @@ class ArmModel:
         return BODY_NAMES
 
     # ----------------------------------------------------------------- kinematics
-    def frames(self, q: ArrayLike) -> Frames:
-        """Body poses and joint axes in the *internal right-arm* world (mirrored for the left).
+    # Every method accepts one posture q (7,); those marked "(N, 7)" also take a stack of
+    # postures and loop over it in compiled code (kernels.batch).
 
-        The last few results are memoised by the exact bytes of q: the solvers evaluate pose,
-        Jacobians, muscles and mass matrix at the same q in turn, and Frames is immutable.
-        """
-        q = _as_vector(q, 7, "q")
-        key = q.tobytes()
-        cached = self._frames_cache.get(key)
-        if cached is None:
-            cached = forward(self._chain, q)
-            if len(self._frames_cache) >= 8:
-                self._frames_cache.pop(next(iter(self._frames_cache)))
-            self._frames_cache[key] = cached
-        return cached
+    def frames(self, q: ArrayLike) -> Frames:
+        """Body poses and joint axes in the *internal right-arm* world (mirrored for the left)."""
+        return kkin.forward(self.data, _as_vector(q, 7, "q"))
 
     def _world_pose(self, position, rotation):
         return self._s @ position, self._s @ rotation @ self._s
@@ -207,30 +210,23 @@ class ArmModel:
         return f.origin @ self._s.T, self._s @ f.rotation @ self._s
 
     def hand_pose(self, q: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Grip point position (3,) [m] and hand frame orientation (3, 3), world frame."""
-        f = self.frames(q)
-        grip = f.origin[HAND] + f.rotation[HAND] @ self.params.grip
-        return self._world_pose(grip, f.rotation[HAND])
-
-    def _grip_terms(self, f: Frames):
-        grip = (f.origin[HAND] + f.rotation[HAND] @ self.params.grip)[None, :]
-        return grip, np.array([HAND])
+        """Grip point position [m] (3,) and hand frame orientation (3, 3), world frame.
+        (N, 7): positions (N, 3) and orientations (N, 3, 3)."""
+        q = _as_postures(q)
+        if q.ndim == 2:
+            points, rotations = kbatch.hand_poses(self.data, q)
+            return points @ self._s.T, self._s @ rotations @ self._s
+        f = kkin.forward(self.data, q)
+        return self._world_pose(kkin.grip_point(self.data, f), f.rotation[4])
 
     def hand_jacobian(self, q: ArrayLike) -> NDArray[np.float64]:
         """Hand Jacobian [v; w] at the grip point, world frame, shape (6, 7)."""
-        f = self.frames(q)
-        grip, body = self._grip_terms(f)
-        j = np.vstack([point_jacobians(f, body, grip)[0], angular_jacobian(f, HAND)])
-        return self._s6 @ j
+        return self._s6 @ kkin.hand_jacobian(self.data, self.frames(q))
 
     def hand_bias(self, q: ArrayLike, qd: ArrayLike) -> NDArray[np.float64]:
         """The J-dot q-dot term of the hand [m/s^2; rad/s^2], shape (6,): hand acceleration
         is ``J @ qdd + hand_bias(q, qd)``."""
-        f = self.frames(q)
-        qd = _as_vector(qd, 7, "qd")
-        grip, body = self._grip_terms(f)
-        lin = point_bias(point_hessians(f, body, grip), qd)[0]
-        return self._s6 @ np.concatenate([lin, angular_bias(f, HAND, qd)])
+        return self._s6 @ kkin.hand_bias(self.data, self.frames(q), _as_vector(qd, 7, "qd"))
 
     def hand_jacobian_derivative(self, q: ArrayLike) -> NDArray[np.float64]:
         """dJ/dq of the hand Jacobian: D[k, i, j] = d J[k, i] / d q_j, shape (6, 7, 7).
@@ -239,59 +235,47 @@ class ArmModel:
         the angular rows are not symmetric (angular velocity is not the derivative of a
         coordinate).
         """
-        f = self.frames(q)
-        grip, body = self._grip_terms(f)
-        d = np.concatenate([point_hessians(f, body, grip)[0],
-                            angular_jacobian_derivative(f, HAND)])
+        d = kkin.hand_jacobian_derivative(self.data, self.frames(q))
         return np.einsum("kl,lij->kij", self._s6, d)
 
     # ----------------------------------------------------------------- muscles
-    def _attachment_points(self, f: Frames):
-        p = self.params
-        return f.points(p.muscle_origin, p.p1), f.points(p.muscle_insertion, p.p2)
-
     def muscle_points(self, q: ArrayLike) -> NDArray[np.float64]:
         """World positions of origin and insertion of every muscle [m], shape (25, 2, 3)."""
-        p1, p2 = self._attachment_points(self.frames(q))
+        p1, p2 = kmus.muscle_points(self.data, self.frames(q))
         return np.stack([p1, p2], axis=1) @ self._s.T
 
     def muscle_lengths(self, q: ArrayLike) -> NDArray[np.float64]:
-        """Musculotendon lengths l [m] (straight lines origin-insertion), shape (25,)."""
-        p1, p2 = self._attachment_points(self.frames(q))
-        return np.linalg.norm(p2 - p1, axis=1)
+        """Musculotendon lengths l [m] (straight lines origin-insertion), shape (25,);
+        (N, 7): (N, 25)."""
+        q = _as_postures(q)
+        if q.ndim == 2:
+            return kbatch.muscle_jacobians(self.data, q)[0]
+        return kmus.muscle_lengths(self.data, kkin.forward(self.data, q))
 
     def muscle_geometry(self, q: ArrayLike, hessian: bool = True) -> MuscleGeometry:
-        r"""Lengths, length Jacobian and (optionally) length Hessians.
-
-        With :math:`d = P_2 - P_1`, :math:`l = |d|`, :math:`e = d/l`, :math:`D = \partial d/\partial q`:
-        :math:`\partial l/\partial q = e^T D` and
-        :math:`\partial^2 l/\partial q^2 = D^T (I - e e^T) D / l + \sum_k e_k \partial^2 d_k/\partial q^2`.
-        """
+        r"""Lengths, length Jacobian and (optionally) length Hessians (see
+        :mod:`arm_model.kernels.muscles` for the formulas)."""
         f = self.frames(q)
-        p = self.params
-        p1, p2 = self._attachment_points(f)
-        d = p2 - p1
-        length = np.linalg.norm(d, axis=1)
-        e = d / length[:, None]
-        dd = point_jacobians(f, p.muscle_insertion, p2) - point_jacobians(f, p.muscle_origin, p1)
-        jac = np.einsum("nk,nki->ni", e, dd)
-        hess = None
         if hessian:
-            # D^T (I - e e^T) D / l  +  e . d2d/dq2
-            de = np.einsum("nk,nki->ni", e, dd)
-            hess = (np.einsum("nki,nkj->nij", dd, dd) - de[:, :, None] * de[:, None, :]) \
-                / length[:, None, None]
-            hess += projected_point_hessians(f, p.muscle_insertion, p2, e)
-            hess -= projected_point_hessians(f, p.muscle_origin, p1, e)
-        return MuscleGeometry(length, jac, hess)
+            return MuscleGeometry(*kmus.muscle_hessians(self.data, f))
+        return MuscleGeometry(*kmus.muscle_jacobian(self.data, f), None)
 
     def muscle_length_jacobian(self, q: ArrayLike) -> NDArray[np.float64]:
-        """L = dl/dq [m/rad], shape (25, 7)."""
-        return self.muscle_geometry(q, hessian=False).jacobian
+        """L = dl/dq [m/rad], shape (25, 7); (N, 7): (N, 25, 7)."""
+        q = _as_postures(q)
+        if q.ndim == 2:
+            return kbatch.muscle_jacobians(self.data, q)[1]
+        return kmus.muscle_jacobian(self.data, kkin.forward(self.data, q))[1]
 
     def muscle_length_hessian(self, q: ArrayLike) -> NDArray[np.float64]:
         """d2l/dq2 [m/rad^2], shape (25, 7, 7)."""
         return self.muscle_geometry(q).hessian
+
+    def weighted_length_hessian(self, q: ArrayLike, weights: ArrayLike) -> NDArray[np.float64]:
+        r""":math:`\sum_i w_i\,\partial^2 l_i/\partial q^2` (7, 7) for weights (25,) (forces [N]
+        give [N m/rad]: the geometric stiffness of the muscle paths)."""
+        w = np.ascontiguousarray(np.broadcast_to(np.asarray(weights, dtype=float), (25,)))
+        return kmus.weighted_hessian(self.data, self.frames(q), w)[2]
 
     def muscle_velocities(self, q: ArrayLike, qd: ArrayLike) -> NDArray[np.float64]:
         """Lengthening velocities dl/dt = L qd [m/s], shape (25,)."""
@@ -325,15 +309,22 @@ class ArmModel:
 
     # ----------------------------------------------------------------- dynamics
     def mass_matrix(self, q: ArrayLike) -> NDArray[np.float64]:
-        """M(q) [kg m^2], shape (7, 7)."""
-        return dynamics.mass_matrix(self.frames(q), self._inertial)
+        """M(q) [kg m^2], shape (7, 7); (N, 7): (N, 7, 7)."""
+        q = _as_postures(q)
+        if q.ndim == 2:
+            return kbatch.mass_matrices(self.data, q)
+        return kdyn.mass_matrix(self.data, kkin.forward(self.data, q))
 
     def gravity_torque(self, q: ArrayLike, base_acceleration: ArrayLike | None = None
                        ) -> NDArray[np.float64]:
         """g(q) [N m], shape (7,): the torque that holds the arm still against gravity
-        (and against an optional world-frame cockpit acceleration [m/s^2])."""
-        return dynamics.gravity_torque(self.frames(q), self._inertial, self._gravity_r,
-                                       self._mirror_base(base_acceleration))
+        (and against an optional world-frame cockpit acceleration [m/s^2] (3,));
+        (N, 7): (N, 7)."""
+        q = _as_postures(q)
+        field = self._field(base_acceleration)
+        if q.ndim == 2:
+            return kbatch.gravity_torques(self.data, q, field)
+        return kdyn.gravity_torque(self.data, kkin.forward(self.data, q), field)
 
     def bias_torque(self, q: ArrayLike, qd: ArrayLike) -> NDArray[np.float64]:
         """Coriolis and centrifugal torques h(q, qd) [N m], shape (7,)."""
@@ -341,28 +332,46 @@ class ArmModel:
 
     def inverse_dynamics(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike,
                          base_acceleration: ArrayLike | None = None) -> NDArray[np.float64]:
-        """Joint torques tau = M qdd + h + g [N m], shape (7,), gravity included."""
+        """Joint torques tau = M qdd + h + g [N m], shape (7,), gravity included.
+
+        (N, 7) q, qd, qdd: (N, 7) torques; ``base_acceleration`` then (3,) or (N, 3)."""
+        q = _as_postures(q)
+        if q.ndim == 2:
+            n = q.shape[0]
+            qd, qdd = _as_postures(qd, n), _as_postures(qdd, n)
+            field = self._fields(base_acceleration, n)
+            return kbatch.inverse_dynamics_many(self.data, q, qd, qdd, field)
         return self.inverse_dynamics_terms(q, qd, qdd, base_acceleration)[0]
 
     def inverse_dynamics_terms(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike,
                                base_acceleration: ArrayLike | None = None):
         """(tau, M, h, g) at once, sharing the kinematics."""
-        return dynamics.inverse_dynamics(
-            self.frames(q), self._inertial, _as_vector(qd, 7, "qd"), _as_vector(qdd, 7, "qdd"),
-            self._gravity_r, self._mirror_base(base_acceleration))
+        return kdyn.inverse_dynamics(self.data, self.frames(q), _as_vector(qd, 7, "qd"),
+                                     _as_vector(qdd, 7, "qdd"), self._field(base_acceleration))
 
     def kinetic_energy(self, q: ArrayLike, qd: ArrayLike) -> float:
         """Kinetic energy [J]."""
-        return dynamics.kinetic_energy(self.frames(q), self._inertial, _as_vector(qd, 7, "qd"))
+        return float(kdyn.kinetic_energy(self.data, self.frames(q), _as_vector(qd, 7, "qd")))
 
     def potential_energy(self, q: ArrayLike) -> float:
         """Gravitational potential energy [J] (zero at the world origin)."""
-        return dynamics.potential_energy(self.frames(q), self._inertial, self._gravity_r)
+        return float(kdyn.potential_energy(self.data, self.frames(q), self._gravity_r))
 
-    def _mirror_base(self, base_acceleration):
+    def _field(self, base_acceleration) -> NDArray[np.float64]:
+        """The inertial field g - a_base [m/s^2] in the internal frame, (3,)."""
         if base_acceleration is None:
-            return None
-        return self._s @ _as_vector(base_acceleration, 3, "base_acceleration")
+            return self._gravity_r
+        return self._gravity_r - self._s @ _as_vector(base_acceleration, 3, "base_acceleration")
+
+    def _fields(self, base_acceleration, n: int) -> NDArray[np.float64]:
+        """The field per sample, (n, 3)."""
+        if base_acceleration is None:
+            return np.ascontiguousarray(np.broadcast_to(self._gravity_r, (n, 3)))
+        a = np.asarray(base_acceleration, dtype=float)
+        if a.shape not in ((3,), (n, 3)):
+            raise ArmModelError(f"base_acceleration must have shape (3,) or ({n}, 3), "
+                                f"got {a.shape}")
+        return np.ascontiguousarray(self._gravity_r - np.broadcast_to(a, (n, 3)) @ self._s.T)
 
     # ----------------------------------------------------------------- export
     def to_urdf(self) -> str:

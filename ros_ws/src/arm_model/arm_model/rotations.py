@@ -1,4 +1,4 @@
-"""Elementary rotations and small SO(3) helpers (numpy, right-handed, active rotations)."""
+"""Elementary rotations and small SO(3) helpers (right-handed, active rotations)."""
 
 from __future__ import annotations
 
@@ -6,50 +6,41 @@ import numpy as np
 from numpy.typing import NDArray
 
 
+from .kernels import so3 as _so3
+
+# The formulas are the compiled kernels' (one source for the per-sample code and for the rest);
+# these wrappers give them float64 contiguous arguments, so no call compiles a new variant.
+# rpy and the polar decomposition below are not per-sample and stay numpy.
+
+
 def rot_x(angle: float) -> NDArray[np.float64]:
     """Rotation matrix about x by ``angle`` [rad]."""
-    c, s = np.cos(angle), np.sin(angle)
-    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+    return _so3.rot_x(float(angle))
 
 
 def rot_y(angle: float) -> NDArray[np.float64]:
     """Rotation matrix about y by ``angle`` [rad]."""
-    c, s = np.cos(angle), np.sin(angle)
-    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+    return _so3.rot_y(float(angle))
 
 
 def rot_z(angle: float) -> NDArray[np.float64]:
     """Rotation matrix about z by ``angle`` [rad]."""
-    c, s = np.cos(angle), np.sin(angle)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    return _so3.rot_z(float(angle))
 
 
 def skew(w: NDArray[np.float64]) -> NDArray[np.float64]:
     """Cross-product matrix: ``skew(w) @ v == np.cross(w, v)``."""
-    return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+    return _so3.skew(np.ascontiguousarray(w, dtype=np.float64))
 
 
 def rot_axis(axis: NDArray[np.float64], angle: float) -> NDArray[np.float64]:
     """Rodrigues rotation about the unit vector ``axis`` by ``angle`` [rad]."""
-    k = skew(axis)
-    return np.eye(3) + np.sin(angle) * k + (1.0 - np.cos(angle)) * (k @ k)
+    return _so3.rot_axis(np.ascontiguousarray(axis, dtype=np.float64), float(angle))
 
 
 def log_so3(rotation: NDArray[np.float64]) -> NDArray[np.float64]:
     """Rotation vector (axis times angle, rad) of a rotation matrix; angle in [0, pi]."""
-    cos_angle = np.clip(0.5 * (np.trace(rotation) - 1.0), -1.0, 1.0)
-    angle = np.arccos(cos_angle)
-    w = 0.5 * np.array([rotation[2, 1] - rotation[1, 2], rotation[0, 2] - rotation[2, 0],
-                        rotation[1, 0] - rotation[0, 1]])
-    if angle < 1e-8:
-        return w
-    if np.pi - angle < 1e-6:
-        # Near pi the antisymmetric part vanishes: take the axis from the symmetric part.
-        b = 0.5 * (rotation + np.eye(3))
-        axis = b[np.argmax(np.diag(b))]
-        axis = axis / np.linalg.norm(axis)
-        return axis * angle
-    return w * (angle / np.sin(angle))
+    return _so3.log_so3(np.ascontiguousarray(rotation, dtype=np.float64))
 
 
 def rpy_from_matrix(rotation: NDArray[np.float64]) -> tuple[float, float, float]:
