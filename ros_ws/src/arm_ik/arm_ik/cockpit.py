@@ -34,9 +34,16 @@ from arm_model.data import FieldReader, read_yaml
 from arm_model.errors import ModelDataError
 from arm_model.rotations import rot_y
 
-from .chains import Pose
+from .kernels import lever as _lever
 
-E_Y = np.array([0.0, 1.0, 0.0])
+
+
+@dataclass(frozen=True)
+class Pose:
+    """A target: grip position [m] (3,) and hand orientation (3, 3) in the world frame."""
+
+    position: NDArray[np.float64]
+    rotation: NDArray[np.float64]
 
 
 @dataclass(frozen=True)
@@ -76,25 +83,27 @@ class LeverCockpit:
         """Lever angle [rad] from percent of travel relative to the reference position."""
         return self.reference_angle + np.asarray(percent) / 100.0 * self.travel
 
+    def lever_data(self, mirror: NDArray[np.float64] | None = None) -> _lever.LeverData:
+        """The kernels' view of the lever, in the world frame or, with ``mirror`` (the sagittal
+        mirror S), in the mirrored world of a left arm (pivot S p, direction S u0, R0 -> S R0 S)."""
+        s = np.eye(3) if mirror is None else np.asarray(mirror, dtype=float)
+        f = np.ascontiguousarray
+        return _lever.LeverData(f(s @ self.pivot), float(self.radius), f(s @ self.direction),
+                                f(s @ self.hand_rotation @ s))
+
     def grip_pose(self, angle: float) -> Pose:
         """Imposed grip position and hand orientation at lever angle ``angle`` [rad]."""
-        rot = rot_y(-angle)
-        return Pose(self.pivot + rot @ (self.radius * self.direction), rot @ self.hand_rotation)
+        return Pose(*_lever.grip_pose(self.lever_data(), float(angle)))
 
     def grip_twist(self, angle: float, rate: float) -> NDArray[np.float64]:
         """Imposed hand twist [v; ω] [m/s; rad/s], shape (6,)."""
-        rho = rot_y(-angle) @ (self.radius * self.direction)
-        omega = -rate * E_Y
-        return np.concatenate([np.cross(omega, rho), omega])
+        return _lever.grip_twist(self.lever_data(), float(angle), float(rate))
 
     def grip_acceleration(self, angle: float, rate: float, acceleration: float
                           ) -> NDArray[np.float64]:
         """Imposed hand acceleration [a; α] [m/s^2; rad/s^2] of the grip point, shape (6,)."""
-        rho = rot_y(-angle) @ (self.radius * self.direction)
-        omega = -rate * E_Y
-        alpha = -acceleration * E_Y
-        return np.concatenate([np.cross(alpha, rho) + np.cross(omega, np.cross(omega, rho)),
-                               alpha])
+        return _lever.grip_acceleration(self.lever_data(), float(angle), float(rate),
+                                        float(acceleration))
 
 
 def _frame_from_axes(y_axis: NDArray, z_axis: NDArray) -> NDArray[np.float64]:

@@ -21,6 +21,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .kernels import springs as _k
+
 
 @dataclass(frozen=True)
 class ErgonomicSprings:
@@ -59,23 +61,25 @@ class ErgonomicSprings:
     def half_range(self) -> NDArray[np.float64]:
         return 0.5 * (self.upper - self.lower)
 
+    @property
+    def data(self) -> _k.SpringData:
+        """The kernels' view (contiguous float64 arrays)."""
+        f = lambda v: np.ascontiguousarray(v, dtype=np.float64)  # noqa: E731
+        return _k.SpringData(f(self.lower), f(self.upper), f(self.linear), f(self.power),
+                             int(self.exponent))
+
     def normalised(self, q: ArrayLike) -> NDArray[np.float64]:
         """ε = (q - θ_M)/Δθ, shape (n,)."""
         return (np.asarray(q, dtype=float) - self.mid) / self.half_range
 
     def energy(self, q: ArrayLike) -> float:
         """E_p(q) [J]."""
-        e = self.normalised(q)
-        n = self.exponent
-        return float(np.sum(self.linear * e**2 / 2 + self.power * e**n / n))
+        return float(_k.energy(self.data, np.ascontiguousarray(q, dtype=np.float64)))
 
     def gradient(self, q: ArrayLike) -> NDArray[np.float64]:
         """dE_p/dq [J/rad], shape (n,)."""
-        e = self.normalised(q)
-        return (self.linear * e + self.power * e ** (self.exponent - 1)) / self.half_range
+        return _k.gradient(self.data, np.ascontiguousarray(q, dtype=np.float64))
 
     def hessian(self, q: ArrayLike) -> NDArray[np.float64]:
         """d2E_p/dq2 [J/rad^2], diagonal, shape (n, n); positive definite for w1 > 0."""
-        e = self.normalised(q)
-        k = (self.linear + (self.exponent - 1) * self.power * e ** (self.exponent - 2))
-        return np.diag(k / self.half_range**2)
+        return np.diag(_k.hessian_diagonal(self.data, np.ascontiguousarray(q, dtype=np.float64)))

@@ -94,8 +94,6 @@ class IKStage(SampleStage):
             self.ik.reset(self.ik.initial_posture(sample.angle, NOMINAL_GUESS))
             self._started = True
         s = self.ik.step(t, sample.angle, sample.rate, sample.acceleration)
-        if not all(np.all(np.isfinite(v)) for v in (s.q, s.qd, s.qdd)):
-            raise IKError(f"non-finite joint kinematics at {t:.6f} s")
         for key in self.worst:
             self.worst[key] = max(self.worst[key], float(np.max(np.abs(getattr(s, key)))))
         self.max_iterations = max(self.max_iterations, s.iterations)

@@ -12,8 +12,12 @@ itself: the optimum moves with the target so that the Lagrangian's Hessian :math
 task Jacobian satisfy :math:`H_L \dot q + J^T \dot\lambda = 0`, :math:`J \dot q = v`, i.e.
 :math:`\dot q_0 = \arg\min \tfrac12 \dot q^T H_L \dot q` s.t. :math:`J \dot q = v` (and the same
 for :math:`\ddot q_0` with the acceleration constraint, neglecting :math:`\dot H_L`). Starting from
-zero instead would put a null-space transient of tens of rad/s^2 into the first accelerations. Every sample carries its constraint
-residuals; nothing is published or returned for a sample that failed.
+zero instead would put a null-space transient of tens of rad/s^2 into the first accelerations.
+
+Each sample is one call of the compiled :func:`arm_ik.kernels.tracker.step` (the whole
+three-level iteration, no Python inside); :meth:`LeverIK.track` runs many samples in one call.
+Every sample carries its constraint residuals; nothing is published or returned for a sample
+that failed, and a failed sample leaves the tracker's state as it was.
 """
 
 from __future__ import annotations
@@ -23,10 +27,12 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .chains import ArmHandChain, Pose
-from .cockpit import LeverCockpit
-from .errors import TrajectoryJumpError, UnreachableTargetError
-from .solver import IKWeights, RedundantIK, solve_kkt
+from arm_model import MIRROR, MIRROR6
+
+from .cockpit import LeverCockpit, Pose
+from .errors import IKConvergenceError, IKError, TrajectoryJumpError, UnreachableTargetError
+from .kernels import tracker as _k
+from .solver import IKWeights
 from .springs import ErgonomicSprings
 
 
@@ -53,6 +59,25 @@ class IKSample:
     iterations: int
 
 
+@dataclass(frozen=True)
+class IKTrajectory:
+    """Many solved samples (:meth:`LeverIK.track`).
+
+    Attributes:
+        t: Sample times [s] (N,).
+        q, qd, qdd: (N, 7) [rad, rad/s, rad/s^2].
+        residuals: (N, 3, 6): position, velocity and acceleration residuals per sample (world).
+        iterations: Newton iterations (N,).
+    """
+
+    t: NDArray[np.float64]
+    q: NDArray[np.float64]
+    qd: NDArray[np.float64]
+    qdd: NDArray[np.float64]
+    residuals: NDArray[np.float64]
+    iterations: NDArray[np.int64]
+
+
 class LeverIK:
     """The arm following a lever of a :class:`~arm_ik.cockpit.LeverCockpit`.
 
@@ -75,19 +100,24 @@ class LeverIK:
                              f"the model is a {model.side} arm")
         self.model = cockpit.place(model)
         self.cockpit = cockpit
-        self.chain = ArmHandChain(self.model, passive_muscles=passive_muscles)
         self.springs = springs or ErgonomicSprings.from_limits(self.model.joint_limits)
-        self.solver = RedundantIK(self.chain, self.springs, weights)
+        self.weights = weights
         self.max_grip_step = max_grip_step
-        self._last: IKSample | None = None
-        self._last_grip: NDArray | None = None
-        self._multipliers: NDArray | None = None
-        self._mass: NDArray | None = None
         p = self.model.params
         # Farthest the grip can be from the shoulder: straight arm, grip offset from the wrist.
         wrist_to_grip = np.linalg.norm(p.grip - np.array([0.0, -p.axis_offset, 0.0]))
         self.reach = p.humerus_length + np.hypot(p.forearm_length, 2 * p.axis_offset) \
             + wrist_to_grip
+        left = self.model.side == "left"
+        # The kernels work in the internal right-arm world: the lever is mirrored into it once
+        # and the residuals (twists) mirrored back with MIRROR6.
+        self._s6 = MIRROR6 if left else np.eye(6)
+        self._lever = cockpit.lever_data(MIRROR if left else None)
+        self._settings = weights.settings(self.springs, passive_muscles,
+                                          max_grip_step=max_grip_step, reach=self.reach)
+        self._state: _k.IKState | None = None
+        self._last: IKSample | None = None
+        self._info = np.zeros(4)
 
     @property
     def last(self) -> IKSample | None:
@@ -97,78 +127,83 @@ class LeverIK:
         """Raise UnreachableTargetError if the grip is beyond the arm's reach."""
         distance = float(np.linalg.norm(target.position - self.model.shoulder))
         if distance > self.reach:
-            raise UnreachableTargetError(
-                f"grip {distance:.3f} m from the shoulder, beyond the arm's reach "
-                f"{self.reach:.3f} m (cockpit {self.cockpit.name!r}, preset {self.model.name!r})")
+            self._raise(_k.STATUS_UNREACHABLE, np.array([distance, 0.0, 0.0, 0.0]), np.nan)
 
     def initial_posture(self, angle: float, guess: NDArray) -> NDArray[np.float64]:
         """The posture at lever angle ``angle`` [rad], from a nominal ``guess`` [rad]: the
         minimum of the configuration energy on the grip constraint (no distance term), so that
         the trajectory starts at rest in the null space instead of drifting to it."""
-        target = self.cockpit.grip_pose(angle)
-        self.check_reachable(target)
-        return self.solver.position(target, guess, w_q=0.0).q
+        out = np.empty(7)
+        status = _k.initial_posture(self.model.data, self._settings, self._lever, float(angle),
+                                    np.ascontiguousarray(guess, dtype=np.float64), out,
+                                    self._info)
+        if status != _k.STATUS_OK:
+            self._raise(status, self._info, np.nan)
+        return out
 
     def reset(self, q: NDArray) -> None:
         """Start a new trajectory from posture ``q`` (no velocity history)."""
-        self._last = IKSample(np.nan, np.asarray(q, float).copy(), np.zeros(7), np.zeros(7),
+        self._state = _k.new_state(q)
+        self._last = IKSample(np.nan, self._state.q.copy(), np.zeros(7), np.zeros(7),
                               np.zeros(6), np.zeros(6), np.zeros(6), 0)
-        self._last_grip = None
-        self._multipliers = None
-        self._mass = None
 
-    def _lagrangian_hessian(self, q: NDArray, mass: NDArray, multipliers: NDArray
-                            ) -> NDArray[np.float64]:
-        """Hessian of the position-level Lagrangian at a solution (energy, distance, curvature)."""
-        _, hess = self.solver.configuration_gradient(q)
-        hess = hess + 2.0 * self.solver.weights.w_q * mass + self.chain.task_curvature(q, multipliers)
-        return 0.5 * (hess + hess.T)
+    def _require_state(self) -> _k.IKState:
+        if self._state is None:
+            raise RuntimeError("call reset() with an initial posture first")
+        return self._state
 
     def step(self, t: float, angle: float, rate: float, acceleration: float) -> IKSample:
         """Solve sample ``t`` [s] for lever angle [rad], rate [rad/s], acceleration [rad/s^2]."""
-        if self._last is None:
-            raise RuntimeError("call reset() with an initial posture first")
-        prev = self._last
-        target = self.cockpit.grip_pose(angle)
-        if self._last_grip is not None:
-            jump = float(np.linalg.norm(target.position - self._last_grip))
-            if jump > self.max_grip_step:
-                raise TrajectoryJumpError(
-                    f"lever jump at t = {t:.6f} s: the grip moves {jump * 1e3:.1f} mm in one "
-                    f"sample (limit {self.max_grip_step * 1e3:.1f} mm)")
-        self.check_reachable(target)
-        first = np.isnan(prev.t)
-        h = None if first else t - prev.t
-        if h is not None and not h > 0:
-            raise ValueError(f"sample times must increase (t = {t!r} after {prev.t!r})")
-        mass_prev = self._mass if self._mass is not None else self.chain.mass_matrix(prev.q)
-        # Start Newton from the Taylor prediction of the posture: the objective (anchored at
-        # q_prev) is unchanged, but the first step is then O(h^3) small and one iteration
-        # usually meets the stopping rule.
-        q_start = prev.q if first else prev.q + h * prev.qd + (0.5 * h * h) * prev.qdd
-        pos = self.solver.position(target, q_start, q_prev=prev.q, mass=mass_prev,
-                                   multipliers=self._multipliers)
-        q = pos.q
-        mass = self.chain.mass_matrix(q)
-        jac = self.chain.task_jacobian(q)
-        twist = self.cockpit.grip_twist(angle, rate)
-        task_acc = self.cockpit.grip_acceleration(angle, rate, acceleration)
-        if first:
-            hess = self._lagrangian_hessian(q, mass, pos.multipliers)
-            qd_ref, _ = solve_kkt(hess, jac, np.zeros(7), twist)
-            qd_prev = qd_ref
-        else:
-            qd_ref, qd_prev = (q - prev.q) / h, prev.qd
-        qd, vres = self.solver.velocity(q, twist, qd_ref, qd_prev, mass, jac)
-        if first:
-            qdd_ref, _ = solve_kkt(hess, jac, np.zeros(7), task_acc - self.chain.task_bias(q, qd))
-            qdd_prev = qdd_ref
-        else:
-            qdd_ref, qdd_prev = (qd - prev.qd) / h, prev.qdd
-        qdd, ares = self.solver.acceleration(q, qd, task_acc, qdd_ref, qdd_prev, mass, jac)
-        sample = IKSample(t, q, qd, qdd, pos.residual, vres, ares, pos.iterations)
-        self._last = sample
-        self._mass = mass
-        self._multipliers = pos.multipliers
-        self._last_grip = target.position
-        return sample
+        state = self._require_state()
+        q, qd, qdd, res = np.empty(7), np.empty(7), np.empty(7), np.empty((3, 6))
+        status = _k.step(self.model.data, self._settings, self._lever, state, float(t),
+                         float(angle), float(rate), float(acceleration), q, qd, qdd, res,
+                         self._info)
+        if status != _k.STATUS_OK:
+            self._raise(status, self._info, t)
+        res = res @ self._s6.T
+        self._last = IKSample(float(t), q, qd, qdd, res[0], res[1], res[2], int(self._info[2]))
+        return self._last
+
+    def track(self, t: NDArray, angle: NDArray, rate: NDArray, acceleration: NDArray
+              ) -> IKTrajectory:
+        """Solve N samples in one compiled call (arrays (N,) of s, rad, rad/s, rad/s^2).
+
+        Raises the error of the first sample that fails, as :meth:`step` would; the samples
+        before it are solved and the tracker's state is that of the last of them."""
+        state = self._require_state()
+        f = lambda v: np.ascontiguousarray(v, dtype=np.float64)  # noqa: E731
+        t, angle, rate, acceleration = f(t), f(angle), f(rate), f(acceleration)
+        n = t.shape[0]
+        q, qd, qdd = np.empty((n, 7)), np.empty((n, 7)), np.empty((n, 7))
+        res, iterations = np.empty((n, 3, 6)), np.zeros(n, dtype=np.int64)
+        done, status = _k.track(self.model.data, self._settings, self._lever, state, t, angle,
+                                rate, acceleration, q, qd, qdd, res, iterations, self._info)
+        if done:
+            r = res[done - 1] @ self._s6.T
+            self._last = IKSample(float(t[done - 1]), q[done - 1].copy(), qd[done - 1].copy(),
+                                  qdd[done - 1].copy(), r[0], r[1], r[2],
+                                  int(iterations[done - 1]))
+        if status != _k.STATUS_OK:
+            self._raise(status, self._info, t[done])
+        return IKTrajectory(t, q, qd, qdd, res @ self._s6.T, iterations)
+
+    def _raise(self, status: int, info: NDArray, t: float) -> None:
+        """The exception of a kernel status, with the messages users and tests rely on."""
+        if status == _k.STATUS_JUMP:
+            raise TrajectoryJumpError(
+                f"lever jump at t = {t:.6f} s: the grip moves {info[0] * 1e3:.1f} mm in one "
+                f"sample (limit {self.max_grip_step * 1e3:.1f} mm)")
+        if status == _k.STATUS_UNREACHABLE:
+            raise UnreachableTargetError(
+                f"grip {info[0]:.3f} m from the shoulder, beyond the arm's reach "
+                f"{self.reach:.3f} m (cockpit {self.cockpit.name!r}, preset {self.model.name!r})")
+        if status == _k.STATUS_NOT_CONVERGED:
+            raise IKConvergenceError(
+                f"position level did not converge in {self.weights.max_iterations} Newton "
+                f"iterations (task error {info[0]:.3g})")
+        if status == _k.STATUS_TIME:
+            raise ValueError(f"sample times must increase (t = {info[0]!r} after {info[1]!r})")
+        if status == _k.STATUS_NOT_FINITE:
+            raise IKError(f"non-finite joint kinematics at {t:.6f} s")
+        raise IKError(f"IK kernel status {status} at {t:.6f} s")

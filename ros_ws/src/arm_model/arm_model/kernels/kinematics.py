@@ -95,25 +95,67 @@ def forward(arm, q):
 
 
 @kernel
+def body_point_into(frames, body, local, out):
+    """out = world position [m] (3,) of the point ``local`` (3,) of body ``body``."""
+    r, o = frames.rotation[body], frames.origin[body]
+    for k in range(3):
+        out[k] = o[k] + r[k, 0] * local[0] + r[k, 1] * local[1] + r[k, 2] * local[2]
+
+
+@kernel
 def body_point(frames, body, local):
     """World position [m] (3,) of the point ``local`` (3,) of body ``body``."""
-    return frames.origin[body] + matvec3(frames.rotation[body], local)
+    out = np.empty(3)
+    body_point_into(frames, body, local, out)
+    return out
+
+
+# The per-point kernels below run 50-100 times per IK sample (25 muscles, two ends, several
+# Newton iterations), so they write scalars into one output array instead of building
+# temporaries: a heap allocation costs more than the arithmetic at these sizes.
+
+@kernel
+def moment_columns_into(frames, body, p, out):
+    """out[j] = a_j x (p - o_j) where joint j moves ``body``, else 0; ``out`` (7, 3) [m/rad]."""
+    axes, anchors = frames.axes, frames.anchors
+    for j in range(7):
+        if BODY_JOINTS[body, j] != 0.0:
+            rx, ry, rz = p[0] - anchors[j, 0], p[1] - anchors[j, 1], p[2] - anchors[j, 2]
+            ax, ay, az = axes[j, 0], axes[j, 1], axes[j, 2]
+            out[j, 0] = ay * rz - az * ry
+            out[j, 1] = az * rx - ax * rz
+            out[j, 2] = ax * ry - ay * rx
+        else:
+            out[j, 0] = out[j, 1] = out[j, 2] = 0.0
 
 
 @kernel
 def moment_columns(frames, body, p):
     """c[j] = a_j x (p - o_j) where joint j moves ``body``, else 0; (7, 3) [m/rad]."""
-    c = np.zeros((7, 3))
+    c = np.empty((7, 3))
+    moment_columns_into(frames, body, p, c)
+    return c
+
+
+@kernel
+def point_jacobian_add(frames, body, p, sign, out):
+    """out += sign * dp/dq (3, 7) for the world point ``p`` (3,) fixed to ``body``."""
+    axes, anchors = frames.axes, frames.anchors
     for j in range(7):
         if BODY_JOINTS[body, j] != 0.0:
-            c[j] = cross(frames.axes[j], p - frames.anchors[j])
-    return c
+            rx, ry, rz = p[0] - anchors[j, 0], p[1] - anchors[j, 1], p[2] - anchors[j, 2]
+            ax, ay, az = axes[j, 0], axes[j, 1], axes[j, 2]
+            out[0, j] += sign * (ay * rz - az * ry)
+            out[1, j] += sign * (az * rx - ax * rz)
+            out[2, j] += sign * (ax * ry - ay * rx)
 
 
 @kernel
 def point_jacobian(frames, body, p):
     """dp/dq [m/rad] (3, 7) of the world point ``p`` (3,) fixed to ``body``."""
-    return moment_columns(frames, body, p).T.copy()
+    out = np.zeros((3, 7))
+    point_jacobian_add(frames, body, p, 1.0, out)
+    return out
 
 
 @kernel
@@ -141,31 +183,61 @@ def point_hessian(frames, body, p):
 @kernel
 def point_bias(frames, body, p, qd):
     r""":math:`\dot J \dot q = \sum_{ij} \partial^2 p/\partial q_i \partial q_j\,\dot q_i
-    \dot q_j` [m/s^2] (3,) of a point fixed to ``body``, for joint rates ``qd`` [rad/s] (7,)."""
-    h = point_hessian(frames, body, p)
+    \dot q_j` [m/s^2] (3,) of a point fixed to ``body``, for joint rates ``qd`` [rad/s] (7,).
+
+    With the Hessian above, pairs (e, l), e earlier, count twice when e != l:
+    :math:`\sum_l \dot q_l\,\Omega_l \times c_l`, :math:`\Omega_l = \dot q_l a_l +
+    2 \sum_{e<l} \dot q_e a_e` (7 cross products instead of 49)."""
+    c = moment_columns(frames, body, p)
+    axes = frames.axes
     out = np.zeros(3)
-    for i in range(7):
-        for j in range(7):
-            out += h[:, i, j] * (qd[i] * qd[j])
+    for l in range(7):
+        if BODY_JOINTS[body, l] == 0.0 or qd[l] == 0.0:
+            continue
+        ox, oy, oz = qd[l] * axes[l, 0], qd[l] * axes[l, 1], qd[l] * axes[l, 2]
+        for e in range(7):
+            if CHAIN_RANK[e] < CHAIN_RANK[l]:
+                w = 2.0 * qd[e]
+                ox, oy, oz = ox + w * axes[e, 0], oy + w * axes[e, 1], oz + w * axes[e, 2]
+        out[0] += qd[l] * (oy * c[l, 2] - oz * c[l, 1])
+        out[1] += qd[l] * (oz * c[l, 0] - ox * c[l, 2])
+        out[2] += qd[l] * (ox * c[l, 1] - oy * c[l, 0])
     return out
 
 
 @kernel
-def projected_point_hessian(frames, body, p, u):
-    r"""``u . d2p/dq_i dq_j`` (7, 7) for the point ``p`` of ``body`` and a vector ``u`` (3,):
-    :math:`u \cdot (a_e \times c_l) = c_l \cdot (u \times a_e)`, without the (3, 7, 7) tensor."""
-    c = moment_columns(frames, body, p)
+def _add_projected_curvature(axes, columns, u, weight, out):
+    r"""out[i, j] += weight * columns[l] . (u x a_e), (e, l) the earlier and later of (i, j):
+    the projection on u of :math:`a_e \times` columns[l] (zero columns give zero entries)."""
     b = np.empty((7, 3))
-    for j in range(7):
-        b[j] = cross(u, frames.axes[j])
-    h = np.zeros((7, 7))
+    for e in range(7):
+        b[e, 0] = u[1] * axes[e, 2] - u[2] * axes[e, 1]
+        b[e, 1] = u[2] * axes[e, 0] - u[0] * axes[e, 2]
+        b[e, 2] = u[0] * axes[e, 1] - u[1] * axes[e, 0]
     for i in range(7):
         for j in range(i + 1):
             e, l = _earlier_later(i, j)
-            if BODY_JOINTS[body, l] != 0.0:
-                v = dot3(c[l], b[e])
-                h[i, j] = v
-                h[j, i] = v
+            v = weight * (columns[l, 0] * b[e, 0] + columns[l, 1] * b[e, 1]
+                          + columns[l, 2] * b[e, 2])
+            out[i, j] += v
+            if i != j:
+                out[j, i] += v
+
+
+@kernel
+def projected_point_hessian_add(frames, body, p, u, weight, c, out):
+    r"""out += weight * (u . d2p/dq_i dq_j) (7, 7) for the point ``p`` of ``body`` and a
+    vector ``u`` (3,): :math:`u \cdot (a_e \times c_l) = c_l \cdot (u \times a_e)`, without
+    the (3, 7, 7) tensor. ``c`` (7, 3) is scratch space."""
+    moment_columns_into(frames, body, p, c)
+    _add_projected_curvature(frames.axes, c, u, weight, out)
+
+
+@kernel
+def projected_point_hessian(frames, body, p, u):
+    r"""``u . d2p/dq_i dq_j`` (7, 7) for the point ``p`` of ``body`` and a vector ``u`` (3,)."""
+    h = np.zeros((7, 7))
+    projected_point_hessian_add(frames, body, p, u, 1.0, np.empty((7, 3)), h)
     return h
 
 
@@ -183,14 +255,19 @@ def angular_jacobian(frames, body):
 def angular_bias(frames, body, qd):
     r""":math:`\dot J_\omega \dot q = \sum_{e<l} (a_e \dot q_e) \times (a_l \dot q_l)` [rad/s^2]
     (3,) over the joints moving ``body`` (e strictly earlier than l along the chain)."""
-    w = np.zeros((7, 3))
-    for j in range(7):
-        w[j] = frames.axes[j] * (BODY_JOINTS[body, j] * qd[j])
+    axes = frames.axes
     out = np.zeros(3)
     for l in range(7):
+        if BODY_JOINTS[body, l] == 0.0:
+            continue
+        sx = sy = sz = 0.0  # sum of a_e qd_e over the joints before l
         for e in range(7):
             if CHAIN_RANK[e] < CHAIN_RANK[l]:
-                out += cross(w[e], w[l])
+                sx, sy, sz = sx + qd[e] * axes[e, 0], sy + qd[e] * axes[e, 1], sz + qd[e] * axes[e, 2]
+        wx, wy, wz = qd[l] * axes[l, 0], qd[l] * axes[l, 1], qd[l] * axes[l, 2]
+        out[0] += sy * wz - sz * wy
+        out[1] += sz * wx - sx * wz
+        out[2] += sx * wy - sy * wx
     return out
 
 
@@ -244,9 +321,18 @@ def hand_jacobian_derivative(arm, frames):
 @kernel
 def hand_curvature(arm, frames, multipliers):
     r""":math:`\sum_k \lambda_k\,\partial J_{k\cdot}/\partial q` (7, 7) for ``multipliers``
-    :math:`\lambda` (6,): the constraint part of a Lagrangian's Hessian."""
-    d = hand_jacobian_derivative(arm, frames)
+    :math:`\lambda` (6,): the constraint part of a Lagrangian's Hessian. The linear rows give
+    the grip's Hessian projected on :math:`\lambda_{1:3}`; the angular rows
+    :math:`\lambda_{4:6} \cdot (a_j \times a_i)` for j strictly before i."""
     out = np.zeros((7, 7))
-    for k in range(6):
-        out += multipliers[k] * d[k]
+    projected_point_hessian_add(frames, HAND, grip_point(arm, frames), multipliers[:3], 1.0,
+                                np.empty((7, 3)), out)
+    axes, u = frames.axes, multipliers[3:]
+    for i in range(7):
+        for j in range(7):
+            if CHAIN_RANK[j] < CHAIN_RANK[i]:
+                # u . (a_j x a_i)
+                out[i, j] += (u[0] * (axes[j, 1] * axes[i, 2] - axes[j, 2] * axes[i, 1])
+                              + u[1] * (axes[j, 2] * axes[i, 0] - axes[j, 0] * axes[i, 2])
+                              + u[2] * (axes[j, 0] * axes[i, 1] - axes[j, 1] * axes[i, 0]))
     return out

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from .jit import kernel
-from .kinematics import body_point, point_jacobian, projected_point_hessian
+from .kinematics import _add_projected_curvature, body_point_into, point_jacobian_add
 from .muscle_law import df3, f3
 
 
@@ -27,8 +27,8 @@ def muscle_points(arm, frames):
     n = arm.optimal_length.shape[0]
     p1, p2 = np.empty((n, 3)), np.empty((n, 3))
     for i in range(n):
-        p1[i] = body_point(frames, arm.origin_body[i], arm.origin_point[i])
-        p2[i] = body_point(frames, arm.insertion_body[i], arm.insertion_point[i])
+        body_point_into(frames, arm.origin_body[i], arm.origin_point[i], p1[i])
+        body_point_into(frames, arm.insertion_body[i], arm.insertion_point[i], p2[i])
     return p1, p2
 
 
@@ -39,28 +39,29 @@ def muscle_lengths(arm, frames):
     n = p1.shape[0]
     out = np.empty(n)
     for i in range(n):
-        d = p2[i] - p1[i]
-        out[i] = np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+        dx, dy, dz = p2[i, 0] - p1[i, 0], p2[i, 1] - p1[i, 1], p2[i, 2] - p1[i, 2]
+        out[i] = np.sqrt(dx * dx + dy * dy + dz * dz)
     return out
 
 
 @kernel
-def _path(arm, frames, i, p1, p2):
-    """(l, e (3,), D (3, 7)) of muscle i."""
-    d = p2 - p1
-    length = np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
-    dd = point_jacobian(frames, arm.insertion_body[i], p2) \
-        - point_jacobian(frames, arm.origin_body[i], p1)
-    return length, d / length, dd
+def _path(arm, frames, i, p1, p2, dd):
+    """(l [m], e (3,)) of muscle i; writes D = dd/dq (3, 7) into ``dd``."""
+    dx, dy, dz = p2[0] - p1[0], p2[1] - p1[1], p2[2] - p1[2]
+    length = np.sqrt(dx * dx + dy * dy + dz * dz)
+    e = np.empty(3)
+    e[0], e[1], e[2] = dx / length, dy / length, dz / length
+    dd[:, :] = 0.0
+    point_jacobian_add(frames, arm.insertion_body[i], p2, 1.0, dd)
+    point_jacobian_add(frames, arm.origin_body[i], p1, -1.0, dd)
+    return length, e
 
 
 @kernel
-def _project(e, dd):
-    """e^T D (7,) for e (3,), D (3, 7)."""
-    out = np.empty(7)
+def _project(e, dd, out):
+    """out = e^T D (7,) for e (3,), D (3, 7)."""
     for j in range(7):
         out[j] = e[0] * dd[0, j] + e[1] * dd[1, j] + e[2] * dd[2, j]
-    return out
 
 
 @kernel
@@ -68,27 +69,27 @@ def muscle_jacobian(arm, frames):
     """Lengths l [m] (25,) and the length Jacobian L = dl/dq [m/rad] (25, 7)."""
     p1, p2 = muscle_points(arm, frames)
     n = p1.shape[0]
-    lengths, jac = np.empty(n), np.empty((n, 7))
+    lengths, jac, dd = np.empty(n), np.empty((n, 7)), np.empty((3, 7))
     for i in range(n):
-        length, e, dd = _path(arm, frames, i, p1[i], p2[i])
-        lengths[i] = length
-        jac[i] = _project(e, dd)
+        lengths[i], e = _path(arm, frames, i, p1[i], p2[i], dd)
+        _project(e, dd, jac[i])
     return lengths, jac
 
 
 @kernel
-def _length_hessian(arm, frames, i, length, e, dd, jac_row, p1, p2):
-    """d2l_i/dq2 (7, 7) of muscle i from its path terms."""
-    h = np.empty((7, 7))
+def _add_length_hessian(frames, weight, length, e, dd, row, out):
+    """out += weight * d2l/dq2 (7, 7) of one muscle from its path terms: length [m], unit
+    direction e (3,), D (3, 7) and its length Jacobian row (7,)."""
+    scale = weight / length
     for r in range(7):
-        for c in range(r + 1):
-            v = (dd[0, r] * dd[0, c] + dd[1, r] * dd[1, c] + dd[2, r] * dd[2, c]
-                 - jac_row[r] * jac_row[c]) / length
-            h[r, c] = v
-            h[c, r] = v
-    h += projected_point_hessian(frames, arm.insertion_body[i], p2, e)
-    h -= projected_point_hessian(frames, arm.origin_body[i], p1, e)
-    return h
+        for k in range(r + 1):
+            v = (dd[0, r] * dd[0, k] + dd[1, r] * dd[1, k] + dd[2, r] * dd[2, k]
+                 - row[r] * row[k]) * scale
+            out[r, k] += v
+            if r != k:
+                out[k, r] += v
+    # e . d2d/dq_i dq_j = e . (a_e x (c_l(P2) - c_l(P1))) = D[:, l] . (e x a_e)
+    _add_projected_curvature(frames.axes, dd.T.copy(), e, weight, out)
 
 
 @kernel
@@ -96,12 +97,12 @@ def muscle_hessians(arm, frames):
     """Lengths (25,), Jacobian (25, 7) and length Hessians d2l/dq2 [m/rad^2] (25, 7, 7)."""
     p1, p2 = muscle_points(arm, frames)
     n = p1.shape[0]
-    lengths, jac, hess = np.empty(n), np.empty((n, 7)), np.empty((n, 7, 7))
+    lengths, jac, hess = np.empty(n), np.empty((n, 7)), np.zeros((n, 7, 7))
+    dd = np.empty((3, 7))
     for i in range(n):
-        length, e, dd = _path(arm, frames, i, p1[i], p2[i])
-        lengths[i] = length
-        jac[i] = _project(e, dd)
-        hess[i] = _length_hessian(arm, frames, i, length, e, dd, jac[i], p1[i], p2[i])
+        lengths[i], e = _path(arm, frames, i, p1[i], p2[i], dd)
+        _project(e, dd, jac[i])
+        _add_length_hessian(frames, 1.0, lengths[i], e, dd, jac[i], hess[i])
     return lengths, jac, hess
 
 
@@ -112,13 +113,12 @@ def weighted_hessian(arm, frames, weights):
     p1, p2 = muscle_points(arm, frames)
     n = p1.shape[0]
     lengths, jac, total = np.empty(n), np.empty((n, 7)), np.zeros((7, 7))
+    dd = np.empty((3, 7))
     for i in range(n):
-        length, e, dd = _path(arm, frames, i, p1[i], p2[i])
-        lengths[i] = length
-        jac[i] = _project(e, dd)
+        lengths[i], e = _path(arm, frames, i, p1[i], p2[i], dd)
+        _project(e, dd, jac[i])
         if weights[i] != 0.0:
-            total += weights[i] * _length_hessian(arm, frames, i, length, e, dd, jac[i],
-                                                  p1[i], p2[i])
+            _add_length_hessian(frames, weights[i], lengths[i], e, dd, jac[i], total)
     return lengths, jac, total
 
 
@@ -132,16 +132,17 @@ def passive_energy_terms(arm, frames, exact):
     p1, p2 = muscle_points(arm, frames)
     n = p1.shape[0]
     grad, hess = np.zeros(7), np.zeros((7, 7))
+    dd, row = np.empty((3, 7)), np.empty(7)
     for i in range(n):
-        length, e, dd = _path(arm, frames, i, p1[i], p2[i])
-        row = _project(e, dd)
+        length, e = _path(arm, frames, i, p1[i], p2[i], dd)
+        _project(e, dd, row)
         x = length / arm.optimal_length[i]
         force = arm.peak_force[i] * f3(x)
         stiffness = arm.peak_force[i] * df3(x) / arm.optimal_length[i]
         for r in range(7):
             grad[r] += row[r] * force
-            for c in range(7):
-                hess[r, c] += row[r] * stiffness * row[c]
+            for k in range(7):
+                hess[r, k] += row[r] * stiffness * row[k]
         if exact:
-            hess += force * _length_hessian(arm, frames, i, length, e, dd, row, p1[i], p2[i])
+            _add_length_hessian(frames, force, length, e, dd, row, hess)
     return grad, hess
