@@ -1,15 +1,23 @@
-"""Redundant IK (thesis 3.1-3.3): the planar 3-link robot, the arm on the collective."""
+"""Redundant IK (thesis 3.1-3.3): the planar 3-link robot, the arm on the collective.
+
+The thesis' planar 3-link robot (section 3.3) runs through the generic numpy solver of the
+tests' oracle (tests/oracle): it checks the method. The arm runs through the compiled tracker
+(arm_ik.kernels), which tests/test_ik_core.py checks against that same oracle.
+"""
 
 import numpy as np
 import pytest
 
-from arm_ik.chains import ArmHandChain, PlanarChain, Pose
-from arm_ik.cockpit import load_cockpit
+from arm_ik.cockpit import Pose, load_cockpit
 from arm_ik.errors import IKConvergenceError, TrajectoryJumpError, UnreachableTargetError
-from arm_ik.solver import IKWeights, RedundantIK, solve_kkt
+from arm_ik.solver import IKWeights, solve_kkt
 from arm_ik.springs import ErgonomicSprings
 from arm_ik.tracker import LeverIK
 from arm_model import ArmModel
+from oracle import oracle_model
+from oracle.chains import ArmHandChain, PlanarChain
+from oracle.solver import IKWeights as OracleWeights
+from oracle.solver import RedundantIK
 
 THESIS_Q0 = np.array([np.pi / 6, np.pi / 6, np.pi / 6])  # Table 7: absolute pi/6, pi/3, pi/2
 
@@ -70,11 +78,11 @@ def test_isotropic_springs_give_the_minimum_norm_step(chain_name):
         target = chain.end_point(q0) + [0.01, -0.02]
     else:
         arm = ArmModel.preset("collective_pilot", "left")
-        chain, q0 = ArmHandChain(arm, passive_muscles=False), np.radians([-30, 80, -20, -40, 60, 10, 5])
+        chain, q0 = ArmHandChain(oracle_model(arm), passive_muscles=False), np.radians([-30, 80, -20, -40, 60, 10, 5])
         p, r = arm.hand_pose(q0)
         target = Pose(p + [0.004, -0.003, 0.005], r)
     springs = ErgonomicSprings.from_limits(np.c_[q0 - 1.0, q0 + 1.0], linear=3.7, power=0.0)
-    ik = RedundantIK(chain, springs, IKWeights(w_q=0.0))
+    ik = RedundantIK(chain, springs, OracleWeights(w_q=0.0))
     dq, _, err = ik.newton_step(q0, target, q0, chain.mass_matrix(q0))
     assert np.allclose(dq, np.linalg.pinv(chain.task_jacobian(q0)) @ err, atol=1e-14)
 
@@ -83,7 +91,7 @@ def test_planar_robot_tracks_a_circle_through_the_same_solver():
     ch = PlanarChain.thesis_table7()
     springs = ErgonomicSprings.from_limits(np.c_[THESIS_Q0 - np.pi, THESIS_Q0 + np.pi],
                                            linear=1.0, power=1.0)
-    ik = RedundantIK(ch, springs, IKWeights(w_q=1.0))
+    ik = RedundantIK(ch, springs, OracleWeights(w_q=1.0))
     centre, radius, w, h = ch.end_point(THESIS_Q0), 0.05, 2 * np.pi, 1e-3
     q = ik.position(centre, THESIS_Q0, w_q=0.0).q
     qd_prev = np.zeros(3)
@@ -104,9 +112,16 @@ def test_planar_robot_tracks_a_circle_through_the_same_solver():
 def test_newton_failure_raises_instead_of_returning_a_posture():
     ch = PlanarChain.thesis_table7()
     springs = ErgonomicSprings.from_limits(np.c_[THESIS_Q0 - 1, THESIS_Q0 + 1])
-    ik = RedundantIK(ch, springs, IKWeights(max_iterations=2))
+    ik = RedundantIK(ch, springs, OracleWeights(max_iterations=2))
     with pytest.raises(IKConvergenceError, match="did not converge"):
         ik.position(np.array([0.2, 0.9]), THESIS_Q0)  # reachable, but not in 2 iterations
+
+
+def test_compiled_newton_failure_raises_instead_of_returning_a_posture():
+    cockpit = load_cockpit("collective")
+    ik = LeverIK(ArmModel.preset("collective_pilot", "left"), cockpit, IKWeights(max_iterations=2))
+    with pytest.raises(IKConvergenceError, match="did not converge in 2 Newton iterations"):
+        ik.initial_posture(cockpit.reference_angle, np.radians([0, 60, 0, 0, 90, 0, 0]))
 
 
 # ------------------------------------------------------------------ the arm on the collective
