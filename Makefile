@@ -7,11 +7,13 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+KERNELS := $(VENV)/.kernels
+KERNEL_SOURCES := $(wildcard ros_ws/src/*/*/kernels/*.py ros_ws/src/*/*/warmup.py)
 PACKAGES := $(sort $(dir $(wildcard ros_ws/src/*/setup.py)))
 
 .PHONY: setup run test test-fast bench clean
 
-setup: $(STAMP)
+setup: $(KERNELS)
 
 $(STAMP): requirements.txt constraints.txt $(wildcard ros_ws/src/*/setup.py)
 	@echo "make: setting up $(VENV) (first time on a fresh machine: about 40 s)"
@@ -22,20 +24,26 @@ $(STAMP): requirements.txt constraints.txt $(wildcard ros_ws/src/*/setup.py)
 		$(foreach p,$(PACKAGES),-e $(p)) >> $(VENV)/pip.log 2>&1 || { cat $(VENV)/pip.log; exit 1; }
 	@touch $@
 
-run: $(STAMP)
+# numba kernels compiled once into the venv's cache (again whenever a kernel source changes)
+$(KERNELS): $(STAMP) $(KERNEL_SOURCES)
+	@echo "make: compiling the numba kernels (first time: about a minute)"
+	@$(BIN)/python -m arm_bringup.compile
+	@touch $@
+
+run: $(KERNELS)
 	$(BIN)/arm model info --preset collective_pilot --side left
 	$(BIN)/arm study max-moments --preset thesis_reference -o runs/max_moments
 	$(BIN)/arm model posture --cockpit collective
 	$(BIN)/arm run bags/liverpool_collective_sample.csv
 
-test: $(STAMP)
+test: $(KERNELS)
 	$(BIN)/python -m pytest
 
 # the tier to run while you work: no ROS processes, no full-trace runs
-test-fast: $(STAMP)
+test-fast: $(KERNELS)
 	$(BIN)/python -m pytest -m "not ros and not slow"
 
-bench: $(STAMP)
+bench: $(KERNELS)
 	$(BIN)/python bench/bench_model.py
 	$(BIN)/python bench/bench_ik.py
 	$(BIN)/python bench/bench_recorder.py

@@ -176,7 +176,7 @@ def arm():
     return ArmModel.preset("collective_pilot", "left")
 
 
-@pytest.mark.parametrize("q", [np.zeros(6), np.zeros(8), np.zeros((7, 1)), np.zeros((1, 7)),
+@pytest.mark.parametrize("q", [np.zeros(6), np.zeros(8), np.zeros((7, 1)), np.zeros((2, 6)),
                                0.0, [0.0] * 25])
 def test_wrong_q_shape(arm, q):
     for call in (arm.hand_pose, arm.hand_jacobian, arm.muscle_lengths,
@@ -186,6 +186,17 @@ def test_wrong_q_shape(arm, q):
             call(q)
     with pytest.raises(ArmModelError):
         arm.inverse_dynamics(q, np.zeros(7), np.zeros(7))
+
+
+def test_a_stack_of_postures_is_only_for_the_batch_entry_points(arm):
+    stack = np.zeros((1, 7))
+    assert arm.hand_pose(stack)[0].shape == (1, 3)
+    assert arm.mass_matrix(stack).shape == (1, 7, 7)
+    for call in (arm.hand_jacobian, arm.potential_energy, arm.body_poses):
+        with pytest.raises(ArmModelError, match=r"q must have shape \(7,\)"):
+            call(stack)
+    with pytest.raises(ArmModelError, match=r"qd must have shape \(1, 7\)"):
+        arm.inverse_dynamics(stack, np.zeros(7), stack)
 
 
 def test_wrong_velocity_and_acceleration_shapes(arm):

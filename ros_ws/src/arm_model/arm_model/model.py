@@ -92,14 +92,15 @@ def _as_vector(value: ArrayLike, size: int, what: str) -> NDArray[np.float64]:
     return arr
 
 
-def _as_postures(value: ArrayLike, rows: int | None = None) -> NDArray[np.float64]:
+def _as_postures(value: ArrayLike, rows: int | None = None, what: str = "q"
+                 ) -> NDArray[np.float64]:
     """Joint values (7,) or a stack (N, 7) (exactly ``rows`` rows if given), contiguous."""
     arr = np.ascontiguousarray(value, dtype=float)
     if arr.shape == (7,) and rows is None:
         return arr
     if arr.ndim != 2 or arr.shape[1] != 7 or (rows is not None and arr.shape[0] != rows):
         want = "(7,) or (N, 7)" if rows is None else f"({rows}, 7)"
-        raise ArmModelError(f"joint values must have shape {want}, got {arr.shape}")
+        raise ArmModelError(f"{what} must have shape {want}, got {arr.shape}")
     return arr
 
 
@@ -338,7 +339,7 @@ class ArmModel:
         q = _as_postures(q)
         if q.ndim == 2:
             n = q.shape[0]
-            qd, qdd = _as_postures(qd, n), _as_postures(qdd, n)
+            qd, qdd = _as_postures(qd, n, "qd"), _as_postures(qdd, n, "qdd")
             field = self._fields(base_acceleration, n)
             return kbatch.inverse_dynamics_many(self.data, q, qd, qdd, field)
         return self.inverse_dynamics_terms(q, qd, qdd, base_acceleration)[0]

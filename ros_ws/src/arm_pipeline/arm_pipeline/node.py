@@ -4,9 +4,12 @@
 
 - the stage's ``Config`` fields declared as ROS parameters (same names, types, defaults), plus
   ``queue_depth`` (KEEP_LAST depth of the input and every output, :mod:`arm_pipeline.qos`);
-- a raw (serialized) subscription to the input topic, drained per executor wake-up
-  (:func:`arm_rostools.drain.drain`), and raw publishing of the bytes the stage returns: the
-  node never converts a message itself, so it publishes exactly what the batch path writes;
+- a raw (serialized) subscription to the input topic, waited on by a wait set of its own and
+  drained per wake-up (:class:`arm_rostools.pump.SubscriptionPump`,
+  :func:`arm_rostools.drain.drain`: the executor's per-wake-up work, 40 % of a compute-free
+  stage's time, is left to the timers and services), and raw publishing of the bytes the
+  stage returns: the node never converts a message itself, so it publishes exactly what the
+  batch path writes;
 - progress: the stage's diagnostics on a wall-clock timer whenever samples were processed
   since the last report, so a supervisor follows a run without subscribing to 1 kHz outputs;
 - the failure latch: the first sample the stage cannot process publishes diagnostics ERROR,
@@ -26,6 +29,7 @@ from arm_rostools.acks import wait_for_all_acked
 from arm_rostools.drain import drain
 from arm_rostools.msgtypes import message_class
 from arm_rostools.objects import load_object
+from arm_rostools.pump import SubscriptionPump
 
 from . import qos
 from .errors import PipelineError
@@ -77,10 +81,26 @@ class StageNode(Node):
         return message_class(self.stage.contract_of(topic).type_name)
 
     def _on_input(self, data: bytes) -> None:
-        """Process the message, then the ones already queued behind it (in order)."""
+        """Executor callback: process the message, then the ones already queued behind it (in
+        order)."""
         self._process(data)
-        if self.failed is None:
-            drain(self.sub, self._process, raw=True, limit=self.DRAIN_BATCH - 1)
+        self.take_input(self.DRAIN_BATCH - 1)
+
+    def take_input(self, limit: int | None = None) -> int:
+        """Process up to ``limit`` (default :attr:`DRAIN_BATCH`) queued input messages, in
+        order; none once a sample failed. Returns how many were taken."""
+        if self.failed is not None:
+            return 0
+        return drain(self.sub, self._process, raw=True,
+                     limit=self.DRAIN_BATCH if limit is None else limit)
+
+    def spin(self, executor) -> None:
+        """Serve the input from its own wait set, the rest through ``executor`` (which has
+        this node), until a sample fails or the context is shut down."""
+        pump = SubscriptionPump(executor, self.context)
+        pump.add(self.sub, self.take_input)
+        while self.context.ok() and self.failed is None:
+            pump.spin_once(0.1)
 
     def _process(self, data: bytes) -> None:
         if self.failed is not None:
@@ -127,10 +147,11 @@ def run_stage_node(stage_type: type[SampleStage], args: list[str] | None = None,
     """
     import rclpy
     from rclpy.exceptions import ParameterException
-    from rclpy.executors import ExternalShutdownException
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
     rclpy.init(args=args)
     node: StageNode | None = None
+    executor = None
     status = EXIT_OK
     try:
         try:
@@ -138,8 +159,9 @@ def run_stage_node(stage_type: type[SampleStage], args: list[str] | None = None,
         except (PipelineError, ParameterException, *config_errors) as exc:
             print(f"{stage_type.name}: error: {' '.join(str(exc).split())}", file=sys.stderr)
             return EXIT_BAD_PARAMETERS
-        while rclpy.ok() and node.failed is None:
-            rclpy.spin_once(node, timeout_sec=0.1)
+        executor = SingleThreadedExecutor(context=node.context)
+        executor.add_node(node)
+        node.spin(executor)
         if node.failed is not None:
             status = EXIT_SAMPLE_FAILED
     except (KeyboardInterrupt, ExternalShutdownException):
@@ -148,6 +170,9 @@ def run_stage_node(stage_type: type[SampleStage], args: list[str] | None = None,
         if node is not None:
             node.wait_for_acknowledgements()
             print(f"{stage_type.name}: {node.summary()}", flush=True)
+            if executor is not None:
+                executor.remove_node(node)
+                executor.shutdown(timeout_sec=1.0)
             node.destroy_node()
         rclpy.try_shutdown()
     return status

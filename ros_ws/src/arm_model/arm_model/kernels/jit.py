@@ -83,7 +83,9 @@ class KernelSet:
         saved = numba_config.CACHE_DIR
         numba_config.CACHE_DIR = str(self.cache_dir)
         try:
-            return numba.njit(cache=True, nogil=True)(function)
+            # error_model="numpy": a division by zero gives inf/nan as in numpy (the callers
+            # check finiteness), not a ZeroDivisionError from inside compiled code.
+            return numba.njit(cache=True, nogil=True, error_model="numpy")(function)
         finally:
             numba_config.CACHE_DIR = saved
 

@@ -3,7 +3,9 @@
 :class:`Recorder` polls the graph, subscribes (raw: the exact CDR bytes) to every topic its
 :class:`~.topic_filter.TopicFilter` selects as soon as the topic has a publisher, with a QoS
 matching the publishers' offers (:func:`arm_rostools.qos_adapt.adapt_request_to_offers`), and
-writes each message to a :class:`~arm_rostools.bags.BagWriter` (the ROS-free bag format).
+writes each message to a :class:`~arm_rostools.bags.BagWriter` (the ROS-free bag format). The
+subscriptions are waited on by a wait set of their own and drained per wake-up
+(:class:`arm_rostools.pump.SubscriptionPump`); the executor serves the discovery timer.
 :func:`record` runs it in a process until SIGINT/SIGTERM; :func:`main` is ``arm_recorder`` /
 ``python -m arm_rostools.record``. Behaviour, timestamps and QoS: ``docs/rostools/recorder.md``.
 """
@@ -18,6 +20,7 @@ from typing import Iterable, Sequence
 
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.qos import HistoryPolicy
 
 from .. import qos_adapt
 from ..bags import BagError, BagWriter
@@ -26,6 +29,7 @@ from ..bags.qos import profile_from_rclpy
 from ..drain import drain
 from ..errors import MessageTypeError
 from ..msgtypes import message_class, split_type_name
+from ..pump import SubscriptionPump
 from .topic_filter import TopicFilter, TopicSelectionError
 
 __all__ = ["Recorder", "main", "record"]
@@ -43,6 +47,14 @@ class Recorder(Node):
 
     #: Keep-last depth of best-effort subscriptions when ``queue_depth`` is 0 (the default).
     BEST_EFFORT_DEPTH = 1000
+
+    #: The recorder looks at its subscriptions at most this often [s]; what arrives meanwhile
+    #: waits in the middleware queue and is written in one go (:mod:`arm_rostools.pump`). The
+    #: log time of a message is its receive time, which this does not change. Only while every
+    #: subscription is keep-all (reliable publishers, ``queue_depth`` 0: the queue cannot
+    #: overflow) and without ``use_sim_time`` (log time = the clock at the take); otherwise
+    #: the recorder wakes per message as before.
+    BATCH_INTERVAL_S = 0.005
 
     def __init__(self, output_dir: str, *, topics: Iterable[str] = (), regex: str | None = None,
                  all_topics: bool = False, exclude_regex: str | None = None,
@@ -67,6 +79,10 @@ class Recorder(Node):
         self.topic_types: dict[str, str] = {}
         self.total = 0
         self._subs: dict[str, object] = {}
+        self._takers: dict[str, object] = {}  # topic -> take every queued message
+        self._pump: SubscriptionPump | None = None
+        # see BATCH_INTERVAL_S; off for keep-last subscriptions (see _subscribe)
+        self._batching = not use_sim_time
         self._warned: set[str] = set()
         self._stop = False
         self._started = time.monotonic()
@@ -134,13 +150,23 @@ class Recorder(Node):
                                                 keep_all_if_reliable=self.queue_depth <= 0)
         self.counts[topic] = 0
         self.topic_types[topic] = type_name
-        sub = self.create_subscription(msg_type, topic, self._callback_for(topic), qos, raw=True)
+        on_message, take = self._callbacks_for(topic)
+        sub = self.create_subscription(msg_type, topic, on_message, qos, raw=True)
         self._subs[topic] = sub
+        self._takers[topic] = take
+        if qos.history != HistoryPolicy.KEEP_ALL:
+            # a keep-last queue overflows while nobody looks: no batching from now on
+            self._batching = False
+        if self._pump is not None:
+            self._pump.add(sub, take)
+            if not self._batching:
+                self._pump.batch_interval_s = 0.0
         self.get_logger().info(f"Subscribed to topic '{topic}'")
 
-    def _callback_for(self, topic: str):
-        """The subscription callback: writes the message the executor hands it, then the ones
-        already queued on the same subscription (up to ``DRAIN_BATCH`` per wake-up,
+    def _callbacks_for(self, topic: str):
+        """``(on_message, take)``: the executor's subscription callback, which writes the
+        message the executor hands it, then the ones already queued behind it; and the pump's
+        ``take()``, which writes the queued ones (up to ``DRAIN_BATCH`` per wake-up each,
         :func:`arm_rostools.drain.drain`)."""
         write = self.writer.write
         counts = self.counts
@@ -166,7 +192,13 @@ class Recorder(Node):
             counts[topic] += taken
             self.total += taken
 
-        return on_message
+        def take() -> int:
+            taken = drain(subs[topic], store, True, more + 1, with_info=True)
+            counts[topic] += taken
+            self.total += taken
+            return taken
+
+        return on_message, take
 
     # -- running -----------------------------------------------------------------------------
     def request_stop(self, *_args) -> None:
@@ -185,19 +217,25 @@ class Recorder(Node):
         if own:
             executor = SingleThreadedExecutor(context=self.context)
         executor.add_node(self)
+        self._pump = pump = SubscriptionPump(
+            executor, self.context,
+            batch_interval_s=self.BATCH_INTERVAL_S if self._batching else 0.0)
+        for topic, take in self._takers.items():
+            pump.add(self._subs[topic], take)
         try:
             while not self._stop and self.context.ok():
-                executor.spin_once(timeout_sec=0.1)
+                pump.spin_once(0.1)
             stop_at = last_change = time.monotonic()
             last_total = self.total
             while self.context.ok():
                 now = time.monotonic()
                 if now - last_change >= drain_quiet_s or now - stop_at >= drain_max_s:
                     break
-                executor.spin_once(timeout_sec=0.02)
+                pump.spin_once(0.02)
                 if self.total != last_total:
                     last_total, last_change = self.total, time.monotonic()
         finally:
+            self._pump = None
             executor.remove_node(self)
             if own:
                 executor.shutdown()

@@ -1,0 +1,63 @@
+"""``python -m arm_bringup.compile``: compile every numba kernel once, into the kernel cache.
+
+``make setup`` runs it, so that no user-facing command pays the compile (about a minute of
+LLVM on a fresh machine; a cached load afterwards takes well under a second). The model's and
+the IK's kernels compile in two processes at once (they are independent until the IK links the
+model's). Cache folders of older kernel sources are removed. Exit 1 if a compile fails.
+"""
+
+from __future__ import annotations
+
+import importlib
+import shutil
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+
+#: (package, module with warm_up()) for every package with kernels, upstream first.
+WARM_UPS = (("arm_model", "arm_model.warmup"), ("arm_ik", "arm_ik.warmup"))
+
+
+def _warm(module: str) -> float:
+    start = time.perf_counter()
+    importlib.import_module(module).warm_up()
+    return time.perf_counter() - start
+
+
+def _prune() -> list[str]:
+    """Remove cache folders whose digest is not a current one; return their names."""
+    from arm_ik.kernels.jit import kernel as ik_kernels
+    from arm_model.kernels.jit import cache_root, kernel as model_kernels
+
+    keep = {model_kernels.cache_dir.name, ik_kernels.cache_dir.name}
+    root = cache_root()
+    removed = []
+    if root.is_dir():
+        for folder in root.iterdir():
+            if folder.is_dir() and folder.name not in keep:
+                shutil.rmtree(folder, ignore_errors=True)
+                removed.append(folder.name)
+    return removed
+
+
+def main() -> int:
+    start = time.perf_counter()
+    try:
+        with ProcessPoolExecutor(max_workers=len(WARM_UPS)) as pool:
+            futures = [(name, pool.submit(_warm, module)) for name, module in WARM_UPS]
+            times = {name: f.result() for name, f in futures}
+    except Exception as exc:  # a compile error: say which, no traceback wall
+        print(f"arm_bringup.compile: kernel compile failed: {type(exc).__name__}: {exc}",
+              file=sys.stderr)
+        return 1
+    removed = _prune()
+    from arm_model.kernels.jit import cache_root
+
+    parts = ", ".join(f"{name} {t:.1f} s" for name, t in times.items())
+    print(f"kernels ready in {time.perf_counter() - start:.1f} s ({parts}; cache {cache_root()}"
+          + (f"; removed {len(removed)} stale" if removed else "") + ")")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
