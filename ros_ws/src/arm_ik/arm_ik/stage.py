@@ -16,7 +16,7 @@ from arm_model import ArmModel
 from arm_model.errors import ArmModelError
 from arm_pipeline import topics
 from arm_pipeline.codecs import collective
-from arm_pipeline.codecs.kinematics import JointKinematics, joint_state, to_message
+from arm_pipeline.codecs.kinematics import JointKinematics, encode, encode_joint_state
 from arm_pipeline.markers import arm_markers
 from arm_pipeline.stage import SampleStage, StageConfig
 
@@ -97,9 +97,9 @@ class IKStage(SampleStage):
         for key in self.worst:
             self.worst[key] = max(self.worst[key], float(np.max(np.abs(getattr(s, key)))))
         self.max_iterations = max(self.max_iterations, s.iterations)
-        out = [(topics.JOINT_STATES, joint_state(stamp_ns, self.names, s.q, s.qd)),
+        out = [(topics.JOINT_STATES, encode_joint_state(stamp_ns, self.names, s.q, s.qd)),
                (topics.JOINT_KINEMATICS,
-                to_message(JointKinematics(stamp_ns, self.names, s.q, s.qd, s.qdd)))]
+                encode(JointKinematics(stamp_ns, self.names, s.q, s.qd, s.qdd)))]
         if self._next_marker is None or stamp_ns >= self._next_marker:
             out.append((topics.MARKERS, self.markers(stamp_ns, s.q)))
             self._next_marker = stamp_ns + self._marker_period_ns

@@ -169,7 +169,8 @@ class SampleStage(ABC):
 
     @abstractmethod
     def compute(self, stamp_ns: int, sample: Any) -> list[tuple[str, Any]]:
-        """The ``(topic, message)`` outputs of one sample, in publishing order."""
+        """The ``(topic, message)`` outputs of one sample, in publishing order; a message may
+        be given as its canonical CDR bytes already (the codecs' fast encoders)."""
 
     def process(self, data: bytes) -> Outputs:
         """Decode, compute and serialize one input message; periodic diagnostics appended.
@@ -183,7 +184,8 @@ class SampleStage(ABC):
         self._current_ns = stamp_ns
         self._drops.observe(stamp_ns)
         self.stats.drops = self._drops.drops
-        outputs = [(topic, cdr.serialize(msg)) for topic, msg in self.compute(stamp_ns, sample)]
+        outputs = [(topic, msg if isinstance(msg, bytes) else cdr.serialize(msg))
+                   for topic, msg in self.compute(stamp_ns, sample)]
         self.stats.processed += 1
         if self._next_diagnostics is None or stamp_ns >= self._next_diagnostics:
             outputs.append((DIAGNOSTICS, self.report()))

@@ -19,6 +19,7 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from arm_rostools import cdr
 
 from ..errors import MessageContractError
+from . import wire
 from ..stamps import ns_from_stamp, stamp_from_ns
 from ..topics import COLLECTIVE, contract
 
@@ -67,12 +68,25 @@ def from_message(msg: JointTrajectory) -> CollectiveSample:
 
 
 def encode(sample: CollectiveSample) -> bytes:
-    """Canonical CDR bytes of :func:`to_message`."""
-    return cdr.serialize(to_message(sample))
+    """Canonical CDR bytes of :func:`to_message` (written directly, see :mod:`.wire`)."""
+    if int(sample.stamp_ns) < 0:
+        raise MessageContractError(f"{TOPIC}: negative stamp {sample.stamp_ns} ns")
+    return wire.joint_trajectory(sample.stamp_ns, "", (JOINT_NAME,), (float(sample.angle),),
+                                 (float(sample.rate),), (float(sample.acceleration),))
 
 
 def decode(data: bytes) -> CollectiveSample:
     """The sample in CDR bytes of a collective JointTrajectory."""
+    try:
+        stamp_ns, _, names, pos, vel, acc, _, _ = wire.read_joint_trajectory(data)
+    except wire.WireFormatError:
+        return _decode_any(data)  # another valid encoding, or an invalid one: the full path
+    if names != [JOINT_NAME] or len(pos) != 1 or len(vel) != 1 or len(acc) != 1:
+        return _decode_any(data)  # the full path words the contract violation
+    return CollectiveSample(stamp_ns, float(pos[0]), float(vel[0]), float(acc[0]))
+
+
+def _decode_any(data: bytes) -> CollectiveSample:
     try:
         msg = deserialize_message(bytes(data), JointTrajectory)
     except Exception as exc:  # rclpy raises a bare RuntimeError-like error on bad CDR

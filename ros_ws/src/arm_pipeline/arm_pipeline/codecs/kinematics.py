@@ -21,6 +21,7 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from arm_rostools import cdr
 
 from ..errors import MessageContractError
+from . import wire
 from ..stamps import ns_from_stamp, stamp_from_ns
 from ..topics import JOINT_KINEMATICS, WORLD_FRAME
 
@@ -76,17 +77,27 @@ def from_message(msg: JointTrajectory) -> JointKinematics:
 
 def encode_joint_state(stamp_ns: int, names: Sequence[str], q: np.ndarray,
                        qd: np.ndarray) -> bytes:
-    """Canonical CDR bytes of :func:`joint_state`."""
-    return cdr.serialize(joint_state(stamp_ns, names, q, qd))
+    """Canonical CDR bytes of :func:`joint_state` (written directly, see :mod:`.wire`)."""
+    return wire.joint_state(stamp_ns, WORLD_FRAME, names, q, qd)
 
 
 def encode(k: JointKinematics) -> bytes:
-    """Canonical CDR bytes of :func:`to_message`."""
-    return cdr.serialize(to_message(k))
+    """Canonical CDR bytes of :func:`to_message` (written directly, see :mod:`.wire`)."""
+    return wire.joint_trajectory(k.stamp_ns, WORLD_FRAME, k.names, k.q, k.qd, k.qdd)
 
 
 def decode(data: bytes) -> JointKinematics:
     """The joint kinematics in CDR bytes of a ``/arm/joint_kinematics`` message."""
+    try:
+        stamp_ns, _, names, q, qd, qdd, _, _ = wire.read_joint_trajectory(data)
+    except wire.WireFormatError:
+        return _decode_any(data)
+    if not len(q) == len(qd) == len(qdd) == len(names):
+        return _decode_any(data)  # the full path words the contract violation
+    return JointKinematics(stamp_ns, tuple(names), q, qd, qdd)
+
+
+def _decode_any(data: bytes) -> JointKinematics:
     try:
         msg = deserialize_message(bytes(data), JointTrajectory)
     except Exception as exc:

@@ -1,0 +1,190 @@
+"""Canonical CDR of the pipeline's own per-sample messages, written and read directly.
+
+The per-sample messages have fixed, simple layouts (a Header, string sequences, float64
+sequences, a Duration). Building rclpy message objects, serializing them and canonicalising
+the buffer (:func:`arm_rostools.cdr.serialize`) cost ~60-100 us per message, more than the
+compiled IK sample itself; writing the same bytes with ``struct`` costs a few microseconds.
+The bytes are identical (tests/test_codecs_wire.py checks them against ``cdr.serialize`` of the
+message objects): little-endian plain CDR, padding zeroed, nothing after the last field.
+
+:class:`Reader` parses only that canonical form of our own layouts and raises
+:class:`WireFormatError` on anything else, so a codec can fall back to the full rclpy path
+(which accepts every valid encoding and words the errors).
+"""
+
+from __future__ import annotations
+
+import struct
+from collections.abc import Sequence
+
+import numpy as np
+
+#: Encapsulation header of little-endian plain CDR.
+CDR_LE = b"\x00\x01\x00\x00"
+_U32 = struct.Struct("<I")
+_TIME = struct.Struct("<iI")
+_ZEROS = bytes(8)
+
+
+class WireFormatError(ValueError):
+    """The bytes are not the canonical little-endian CDR of the expected layout."""
+
+
+def _split_ns(stamp_ns: int) -> tuple[int, int]:
+    sec, nanosec = divmod(int(stamp_ns), 1_000_000_000)
+    return sec, nanosec
+
+
+class Writer:
+    """Appends CDR fields to a buffer; alignment is relative to the end of the 4-byte header."""
+
+    __slots__ = ("buf",)
+
+    def __init__(self) -> None:
+        self.buf = bytearray(CDR_LE)
+
+    def _align(self, n: int) -> None:
+        pad = -(len(self.buf) - 4) % n
+        if pad:
+            self.buf += _ZEROS[:pad]
+
+    def u32(self, value: int) -> None:
+        self._align(4)
+        self.buf += _U32.pack(value)
+
+    def time(self, stamp_ns: int) -> None:
+        """builtin_interfaces/Time (or Duration): int32 sec, uint32 nanosec."""
+        self._align(4)
+        self.buf += _TIME.pack(*_split_ns(stamp_ns))
+
+    def string(self, text: str) -> None:
+        data = text.encode("utf-8")
+        self.u32(len(data) + 1)
+        self.buf += data
+        self.buf += b"\x00"
+
+    def strings(self, items: Sequence[str]) -> None:
+        self.u32(len(items))
+        for item in items:
+            self.string(item)
+
+    def doubles(self, values) -> None:
+        """A float64 sequence (any array-like of n numbers)."""
+        arr = np.ascontiguousarray(values, dtype="<f8")
+        self.u32(arr.shape[0])
+        if arr.shape[0]:
+            self._align(8)
+            self.buf += arr.tobytes()
+
+    def header(self, stamp_ns: int, frame_id: str) -> None:
+        self.time(stamp_ns)
+        self.string(frame_id)
+
+    def bytes(self) -> bytes:
+        return bytes(self.buf)
+
+
+class Reader:
+    """Reads the fields :class:`Writer` writes, checking the canonical form as it goes."""
+
+    __slots__ = ("data", "pos")
+
+    def __init__(self, data: bytes) -> None:
+        self.data = memoryview(data)
+        if bytes(self.data[:4]) != CDR_LE:
+            raise WireFormatError("not little-endian plain CDR")
+        self.pos = 4
+
+    def _align(self, n: int) -> None:
+        pad = -(self.pos - 4) % n
+        if pad:
+            if bytes(self.data[self.pos:self.pos + pad]) != _ZEROS[:pad]:
+                raise WireFormatError("non-zero padding")
+            self.pos += pad
+
+    def _take(self, n: int) -> memoryview:
+        end = self.pos + n
+        if end > len(self.data):
+            raise WireFormatError("truncated")
+        out = self.data[self.pos:end]
+        self.pos = end
+        return out
+
+    def u32(self) -> int:
+        self._align(4)
+        return _U32.unpack(self._take(4))[0]
+
+    def time(self) -> int:
+        """A Time/Duration as integer nanoseconds."""
+        self._align(4)
+        sec, nanosec = _TIME.unpack(self._take(8))
+        if nanosec >= 1_000_000_000:
+            raise WireFormatError("nanosec out of range")
+        return sec * 1_000_000_000 + nanosec
+
+    def string(self) -> str:
+        n = self.u32()
+        raw = self._take(n)
+        if n == 0 or raw[n - 1] != 0:
+            raise WireFormatError("string without its terminating NUL")
+        return bytes(raw[:n - 1]).decode("utf-8")
+
+    def strings(self) -> list[str]:
+        return [self.string() for _ in range(self.u32())]
+
+    def doubles(self) -> np.ndarray:
+        n = self.u32()
+        if n == 0:
+            return np.zeros(0)
+        self._align(8)
+        return np.frombuffer(self._take(8 * n), dtype="<f8").astype(np.float64)
+
+    def header(self) -> tuple[int, str]:
+        return self.time(), self.string()
+
+    def end(self) -> None:
+        """The canonical form ends exactly after the last field."""
+        if self.pos != len(self.data):
+            raise WireFormatError(f"{len(self.data) - self.pos} bytes after the last field")
+
+
+def joint_trajectory(stamp_ns: int, frame_id: str, names: Sequence[str], positions,
+                     velocities, accelerations, effort=(), time_from_start_ns: int = 0) -> bytes:
+    """trajectory_msgs/JointTrajectory with one point."""
+    w = Writer()
+    w.header(stamp_ns, frame_id)
+    w.strings(names)
+    w.u32(1)
+    w.doubles(positions)
+    w.doubles(velocities)
+    w.doubles(accelerations)
+    w.doubles(effort)
+    w.time(time_from_start_ns)
+    return w.bytes()
+
+
+def read_joint_trajectory(data: bytes):
+    """(stamp_ns, frame_id, names, positions, velocities, accelerations, effort,
+    time_from_start_ns) of a one-point JointTrajectory in canonical form."""
+    r = Reader(data)
+    stamp_ns, frame_id = r.header()
+    names = r.strings()
+    if r.u32() != 1:
+        raise WireFormatError("not exactly one trajectory point")
+    positions, velocities, accelerations, effort = r.doubles(), r.doubles(), r.doubles(), \
+        r.doubles()
+    start = r.time()
+    r.end()
+    return stamp_ns, frame_id, names, positions, velocities, accelerations, effort, start
+
+
+def joint_state(stamp_ns: int, frame_id: str, names: Sequence[str], position, velocity=(),
+                effort=()) -> bytes:
+    """sensor_msgs/JointState."""
+    w = Writer()
+    w.header(stamp_ns, frame_id)
+    w.strings(names)
+    w.doubles(position)
+    w.doubles(velocity)
+    w.doubles(effort)
+    return w.bytes()

@@ -1,0 +1,58 @@
+"""The direct CDR writers/readers of the per-sample messages (arm_pipeline.codecs.wire) give
+the same bytes as serializing the message objects and canonicalising (arm_rostools.cdr), and
+read back exactly what was written; anything else goes through the full rclpy path."""
+
+import numpy as np
+import pytest
+
+from arm_pipeline.codecs import collective, kinematics, wire
+from arm_pipeline.errors import MessageContractError
+from arm_rostools import cdr
+
+STAMPS = [0, 1, 999_999_999, 1_000_000_000, 1_734_000_123_456_789]
+
+
+@pytest.mark.parametrize("stamp", STAMPS)
+def test_collective_bytes_equal_the_message_objects(stamp):
+    rng = np.random.default_rng(stamp % 1000)
+    for _ in range(5):
+        s = collective.CollectiveSample(stamp, *rng.normal(size=3))
+        data = collective.encode(s)
+        assert data == cdr.serialize(collective.to_message(s))
+        assert collective.decode(data) == s
+
+
+@pytest.mark.parametrize("stamp", STAMPS)
+@pytest.mark.parametrize("n", [0, 1, 7, 25])
+def test_kinematics_bytes_equal_the_message_objects(stamp, n):
+    rng = np.random.default_rng(n)
+    names = tuple(f"joint_{i}_{'x' * i}" for i in range(n))  # string lengths vary the padding
+    q, qd, qdd = rng.normal(size=(3, n))
+    k = kinematics.JointKinematics(stamp, names, q, qd, qdd)
+    data = kinematics.encode(k)
+    assert data == cdr.serialize(kinematics.to_message(k))
+    back = kinematics.decode(data)
+    assert back.stamp_ns == stamp and back.names == names
+    assert np.array_equal(back.q, q) and np.array_equal(back.qdd, qdd)
+    js = kinematics.encode_joint_state(stamp, names, q, qd)
+    assert js == cdr.serialize(kinematics.joint_state(stamp, names, q, qd))
+
+
+def test_non_canonical_but_valid_bytes_decode_through_the_full_path():
+    s = collective.CollectiveSample(5, 0.1, 0.2, 0.3)
+    data = collective.encode(s) + b"\x00" * 4  # a middleware's rounded-up tail
+    with pytest.raises(wire.WireFormatError):
+        wire.read_joint_trajectory(data)
+    assert collective.decode(data) == s
+
+
+def test_contract_violations_are_worded_by_the_full_path():
+    k = kinematics.JointKinematics(5, ("a", "b"), np.zeros(2), np.zeros(2), np.zeros(2))
+    wrong = wire.joint_trajectory(5, "", ("a", "b"), [0.0, 0.0], [0.0], [0.0, 0.0])
+    with pytest.raises(MessageContractError, match="point.velocities has 1 values for 2 joints"):
+        kinematics.decode(wrong)
+    other = wire.joint_trajectory(5, "", ("pedal",), [0.0], [0.0], [0.0])
+    with pytest.raises(MessageContractError, match="joint_names"):
+        collective.decode(other)
+    with pytest.raises(MessageContractError, match="cannot deserialize"):
+        collective.decode(kinematics.encode(k)[:10])
