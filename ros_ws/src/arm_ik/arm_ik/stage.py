@@ -95,7 +95,7 @@ class IKStage(SampleStage):
             self._started = True
         s = self.ik.step(t, sample.angle, sample.rate, sample.acceleration)
         for key in self.worst:
-            self.worst[key] = max(self.worst[key], float(np.max(np.abs(getattr(s, key)))))
+            self.worst[key] = max(self.worst[key], float(np.abs(getattr(s, key)).max()))
         self.max_iterations = max(self.max_iterations, s.iterations)
         out = [(topics.JOINT_STATES, encode_joint_state(stamp_ns, self.names, s.q, s.qd)),
                (topics.JOINT_KINEMATICS,

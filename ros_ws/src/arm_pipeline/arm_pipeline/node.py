@@ -22,6 +22,8 @@ from __future__ import annotations
 
 import dataclasses
 import sys
+import time
+from collections import deque
 
 from rclpy.node import Node
 
@@ -50,9 +52,10 @@ class StageNode(Node):
         context: rclpy context (default: the global one).
     """
 
-    #: Messages taken per executor wake-up: rclpy's per-message executor round trip (about
-    #: 0.4 ms) would otherwise cost more than a compiled stage's own work per sample.
+    #: Samples processed per wake-up at most (then timers and services get their turn) ...
     DRAIN_BATCH = 256
+    #: ... and for at most this long [s] (a slow stage still reports progress on time).
+    PROCESS_SLICE_S = 0.05
     #: Wall-time period of the progress report on /diagnostics [s].
     PROGRESS_PERIOD = 0.25
 
@@ -70,6 +73,8 @@ class StageNode(Node):
         self.sent = dict.fromkeys(self.pubs, 0)
         self.failed: BaseException | None = None
         self._reported = 0
+        #: Input taken from the middleware, not processed yet (oldest first).
+        self.backlog: deque[bytes] = deque()
         self.create_timer(self.PROGRESS_PERIOD, self._report_progress)
         self.sub = self.create_subscription(self._message_type(stage_type.input_topic),
                                             stage_type.input_topic, self._on_input, profile,
@@ -81,18 +86,44 @@ class StageNode(Node):
         return message_class(self.stage.contract_of(topic).type_name)
 
     def _on_input(self, data: bytes) -> None:
-        """Executor callback: process the message, then the ones already queued behind it (in
-        order)."""
-        self._process(data)
-        self.take_input(self.DRAIN_BATCH - 1)
+        """Executor callback: the message joins the backlog, then :meth:`take_input`."""
+        self.backlog.append(data)
+        self.take_input()
+
+    def _take_queued(self) -> int:
+        """Move every input message queued in the middleware to :attr:`backlog` (in order)."""
+        return drain(self.sub, self.backlog.append, raw=True, limit=self.TAKE_LIMIT)
+
+    #: Messages moved from the middleware per take at most (a bound, not a batching knob).
+    TAKE_LIMIT = 100_000
 
     def take_input(self, limit: int | None = None) -> int:
-        """Process up to ``limit`` (default :attr:`DRAIN_BATCH`) queued input messages, in
-        order; none once a sample failed. Returns how many were taken."""
+        """Take what the middleware holds, then process up to ``limit`` (default
+        :attr:`DRAIN_BATCH`; at most :attr:`PROCESS_SLICE_S` of wall time) samples of the
+        backlog in order, taking again after each; none once a sample failed. Returns how
+        many were processed.
+
+        Fast DDS's reader does work linear in the samples its history holds for every sample
+        that arrives and every acknowledgement (``ReaderHistory::remove_fragmented_changes_
+        until``, ``History::get_change_nts``; measured with perf in ``arm run`` with a
+        compute-free stage played at rate 8): a stage that fell behind by 15 000 samples spent
+        over half its process's CPU there, and got slower the further it fell behind. The
+        node therefore keeps the middleware's queue short and its backlog in a deque, where a
+        sample costs the same however long the queue."""
         if self.failed is not None:
             return 0
-        return drain(self.sub, self._process, raw=True,
-                     limit=self.DRAIN_BATCH if limit is None else limit)
+        limit = self.DRAIN_BATCH if limit is None else limit
+        backlog = self.backlog
+        self._take_queued()
+        done = 0
+        deadline = time.monotonic() + self.PROCESS_SLICE_S
+        while backlog and done < limit and self.failed is None:
+            self._process(backlog.popleft())
+            done += 1
+            self._take_queued()
+            if time.monotonic() >= deadline:
+                break
+        return done
 
     def spin(self, executor) -> None:
         """Serve the input from its own wait set, the rest through ``executor`` (which has
@@ -100,7 +131,8 @@ class StageNode(Node):
         pump = SubscriptionPump(executor, self.context)
         pump.add(self.sub, self.take_input)
         while self.context.ok() and self.failed is None:
-            pump.spin_once(0.1)
+            if not pump.spin_once(0.0 if self.backlog else 0.1) and self.backlog:
+                self.take_input()
 
     def _process(self, data: bytes) -> None:
         if self.failed is not None:

@@ -73,9 +73,9 @@ class SubscriptionPump:
 
     def spin_once(self, timeout_sec: float) -> int:
         """Wait up to ``timeout_sec`` [s] for a pumped subscription (the executor's turn comes
-        first when it is due), call ``on_ready`` of every ready one; returns how many were
-        ready (0: timed out, the executor then runs). Returns at once when the context is
-        shut down."""
+        first when it is due, and after the wait when it has become due), call ``on_ready``
+        of every ready one; returns how many were ready (0: timed out). Returns at once when
+        the context is shut down."""
         if not self.context.ok():
             return 0
         if not self._entries:  # nothing of ours yet: the executor waits for everything
@@ -92,7 +92,8 @@ class SubscriptionPump:
             now = time.monotonic()
         ready = self._wait(max(0.0, min(deadline, self._next_service) - now))
         if not ready:
-            self.service()
+            if time.monotonic() >= self._next_service:
+                self.service()
             return 0
         self.wakeups += 1
         if self.batch_interval_s > 0:

@@ -11,6 +11,7 @@ The message for one lever sample:
 
 from __future__ import annotations
 
+import struct
 from dataclasses import dataclass
 
 from rclpy.serialization import deserialize_message
@@ -75,15 +76,29 @@ def encode(sample: CollectiveSample) -> bytes:
                                  (float(sample.rate),), (float(sample.acceleration),))
 
 
+def _fixed_layout():
+    """Our canonical encoding has one length and fixed bytes but for the stamp and the three
+    values: (length, offsets of angle/rate/acceleration, the constant spans between them)."""
+    values = (1.25, 2.5, 3.75)
+    data = encode(CollectiveSample(0, *values))
+    offsets = [data.index(struct.pack("<d", v)) for v in values]
+    bounds = [12, *[o for off in offsets for o in (off, off + 8)], len(data)]
+    spans = [(a, data[a:b]) for a, b in zip(bounds[::2], bounds[1::2])]
+    return len(data), offsets, spans
+
+
 def decode(data: bytes) -> CollectiveSample:
-    """The sample in CDR bytes of a collective JointTrajectory."""
-    try:
-        stamp_ns, _, names, pos, vel, acc, _, _ = wire.read_joint_trajectory(data)
-    except wire.WireFormatError:
-        return _decode_any(data)  # another valid encoding, or an invalid one: the full path
-    if names != [JOINT_NAME] or len(pos) != 1 or len(vel) != 1 or len(acc) != 1:
-        return _decode_any(data)  # the full path words the contract violation
-    return CollectiveSample(stamp_ns, float(pos[0]), float(vel[0]), float(acc[0]))
+    """The sample in CDR bytes of a collective JointTrajectory.
+
+    Our own canonical encoding is read at fixed offsets (one comparison per constant span);
+    any other encoding, valid or not, goes through the full rclpy path."""
+    if len(data) == _LENGTH and data[:4] == wire.CDR_LE \
+            and all(data[a:a + len(span)] == span for a, span in _SPANS):
+        sec, nanosec = _STAMP.unpack_from(data, 4)
+        if nanosec < 1_000_000_000:
+            return CollectiveSample(sec * 1_000_000_000 + nanosec,
+                                    *(_DOUBLE.unpack_from(data, o)[0] for o in _OFFSETS))
+    return _decode_any(data)
 
 
 def _decode_any(data: bytes) -> CollectiveSample:
@@ -92,3 +107,7 @@ def _decode_any(data: bytes) -> CollectiveSample:
     except Exception as exc:  # rclpy raises a bare RuntimeError-like error on bad CDR
         raise MessageContractError(f"{TOPIC}: cannot deserialize {MSG_TYPE}: {exc}") from None
     return from_message(msg)
+
+
+_STAMP, _DOUBLE = struct.Struct("<iI"), struct.Struct("<d")
+_LENGTH, _OFFSETS, _SPANS = _fixed_layout()

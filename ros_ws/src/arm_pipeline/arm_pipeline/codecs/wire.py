@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import struct
 from collections.abc import Sequence
+from functools import lru_cache
 
 import numpy as np
 
@@ -148,19 +149,50 @@ class Reader:
             raise WireFormatError(f"{len(self.data) - self.pos} bytes after the last field")
 
 
+@lru_cache(maxsize=64)
+def _names_block(frame_id: str, names: tuple[str, ...]) -> bytes:
+    """The bytes after the stamp up to the end of the name sequence: a Header's frame_id and
+    a string sequence. Their alignment depends only on what precedes them, a fixed 8-byte
+    stamp, so they are the same for every message of one topic."""
+    w = Writer()
+    w.time(0)
+    w.string(frame_id)
+    w.strings(names)
+    return bytes(w.buf[12:])
+
+
+def _doubles_block(offset: int, arrays) -> bytes:
+    """Float64 sequences written at ``offset`` bytes after the encapsulation header."""
+    out = bytearray()
+    for values in arrays:
+        arr = np.ascontiguousarray(values, dtype="<f8")
+        pad = -offset % 4
+        out += _ZEROS[:pad]
+        out += _U32.pack(arr.shape[0])
+        offset += pad + 4
+        if arr.shape[0]:
+            pad = -offset % 8
+            out += _ZEROS[:pad]
+            data = arr.tobytes()
+            out += data
+            offset += pad + len(data)
+    return bytes(out)
+
+
+def _stamped(stamp_ns: int, frame_id: str, names) -> bytes:
+    return CDR_LE + _TIME.pack(*_split_ns(stamp_ns)) + _names_block(frame_id, tuple(names))
+
+
 def joint_trajectory(stamp_ns: int, frame_id: str, names: Sequence[str], positions,
                      velocities, accelerations, effort=(), time_from_start_ns: int = 0) -> bytes:
     """trajectory_msgs/JointTrajectory with one point."""
-    w = Writer()
-    w.header(stamp_ns, frame_id)
-    w.strings(names)
-    w.u32(1)
-    w.doubles(positions)
-    w.doubles(velocities)
-    w.doubles(accelerations)
-    w.doubles(effort)
-    w.time(time_from_start_ns)
-    return w.bytes()
+    head = _stamped(stamp_ns, frame_id, names)
+    pad = -(len(head) - 4) % 4
+    head += _ZEROS[:pad] + _U32.pack(1)  # one point
+    body = _doubles_block(len(head) - 4, (positions, velocities, accelerations, effort))
+    offset = len(head) + len(body) - 4
+    tail = _ZEROS[:-offset % 4] + _TIME.pack(*_split_ns(time_from_start_ns))
+    return head + body + tail
 
 
 def read_joint_trajectory(data: bytes):
@@ -181,10 +213,5 @@ def read_joint_trajectory(data: bytes):
 def joint_state(stamp_ns: int, frame_id: str, names: Sequence[str], position, velocity=(),
                 effort=()) -> bytes:
     """sensor_msgs/JointState."""
-    w = Writer()
-    w.header(stamp_ns, frame_id)
-    w.strings(names)
-    w.doubles(position)
-    w.doubles(velocity)
-    w.doubles(effort)
-    return w.bytes()
+    head = _stamped(stamp_ns, frame_id, names)
+    return head + _doubles_block(len(head) - 4, (position, velocity, effort))
