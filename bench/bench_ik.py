@@ -1,63 +1,100 @@
-"""Benchmark: IK samples per second (all three levels, decode and encode included) on the
-shipped sample.
+"""Benchmark: IK samples per second, compiled against the numpy reference, and ``arm process``
+end to end, in one run.
 
-Runs the collective pilot's left arm through the first ``--seconds`` of
-``bags/liverpool_collective_sample.csv`` (imported at 1 kHz, zero-phase filtered) and prints
-samples per second, the real-time factor at 1 kHz, and the ratio to a baseline measured in the
-same run: model evaluations per second (muscle torques + hand Jacobian, `bench_model.py`'s
-main measurement), i.e. how many model evaluations one IK sample costs.
+On the first ``--seconds`` of ``bags/liverpool_collective_sample.csv`` (collective pilot, left
+arm, 1 kHz), printed as rates and as the ratio to the numpy reference (tests/oracle, the
+pre-numba tracker) measured in the same run:
 
-Run: ``.venv/bin/python bench/bench_ik.py [--seconds 10]``.
+* ``track``: many samples in one compiled call (what reports and studies use);
+* ``LeverIK.step``: one compiled call per sample from Python;
+* ``IKStage.process``: the stage's per-sample path, CDR decode and encode included;
+* the numpy reference's ``LeverIK.step`` (on ``--reference-seconds`` of the log: it is slow);
+* ``arm process`` on the whole log in a fresh process (start-up, reading, every stage, the
+  bag written), in samples per second (``--no-process`` skips it).
+
+Run: ``make bench`` or ``.venv/bin/python bench/bench_ik.py [--seconds 10]``.
 """
 
 from __future__ import annotations
 
 import argparse
+import subprocess
+import sys
+import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
-from arm_bringup.inputs import trace_messages
-from arm_bringup.logs import import_log
-from arm_ik.stage import IKStage
+from arm_bringup.inputs import read_collective
+from arm_ik.stage import NOMINAL_GUESS, IKStage
+from arm_ik.tracker import LeverIK
 
-SAMPLE = Path(__file__).resolve().parents[1] / "bags" / "liverpool_collective_sample.csv"
+ROOT = Path(__file__).resolve().parents[1]
+SAMPLE = ROOT / "bags" / "liverpool_collective_sample.csv"
+sys.path.insert(0, str(ROOT / "tests"))
+from oracle import oracle_model  # noqa: E402  (the numpy reference)
+from oracle.tracker import LeverIK as ReferenceIK  # noqa: E402
+
+
+def _timed(fn) -> float:
+    start = time.perf_counter()
+    fn()
+    return time.perf_counter() - start
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=10.0, help="seconds of log to solve")
+    parser.add_argument("--reference-seconds", type=float, default=1.0,
+                        help="seconds of log for the numpy reference")
+    parser.add_argument("--no-process", action="store_true", help="skip `arm process`")
     args = parser.parse_args()
-    trace = import_log(SAMPLE, rate_hz=1000.0)
-    n = int(args.seconds * 1000) + 1
-    stage = IKStage()
-    payloads = [data for _, data in trace_messages(trace)][:n]
-    start = time.perf_counter()
-    for data in payloads:
-        stage.process(data)
-    ik_rate = n / (time.perf_counter() - start)
+    messages = read_collective(SAMPLE).messages
+    n = min(len(messages), int(args.seconds * 1000) + 1)
+    samples = [s for s, _ in messages[:n]]
+    payloads = [data for _, data in messages[:n]]
+    t = np.array([s.stamp_ns for s in samples]) * 1e-9
+    angle, rate, acc = (np.array([getattr(s, k) for s in samples])
+                        for k in ("angle", "rate", "acceleration"))
 
-    model = stage.model
-    q = stage.ik.last.q
-    a = np.full(25, 0.1)
-    m, start = 0, time.perf_counter()
-    while time.perf_counter() - start < 2.0:
-        for _ in range(50):
-            model.muscle_torques(q + 1e-9 * m, np.zeros(7), a)  # new q: no memoised kinematics
-            model.hand_jacobian(q + 1e-9 * m)
-            m += 1
-    model_rate = m / (time.perf_counter() - start)
-    st = stage.stats
-    print(f"IK samples solved: {st.processed} (max Newton iterations {stage.max_iterations}, "
-          f"max residuals "
-          + ", ".join(f"{k.split('_')[0]} {v:.1e}" for k, v in stage.worst.items())
-          + ")")
-    print(f"{'measurement':<44} {'rate 1/s':>10}")
-    print(f"{'IK, three levels, per sample':<44} {ik_rate:>10.0f}")
-    print(f"{'baseline: model evaluation (torques + J)':<44} {model_rate:>10.0f}")
-    print(f"one IK sample costs {model_rate / ik_rate:.1f} model evaluations; "
-          f"real-time factor at 1 kHz: {ik_rate / 1000.0:.2f}")
+    stage = IKStage()
+    model, cockpit = stage.model, stage.cockpit
+
+    def fresh(cls=LeverIK, m=model):
+        ik = cls(m, cockpit)
+        ik.reset(ik.initial_posture(angle[0], NOMINAL_GUESS))
+        return ik
+
+    rates = {}
+    ik = fresh()
+    rates["track (one compiled call)"] = n / _timed(lambda: ik.track(t, angle, rate, acc))
+    ik = fresh()
+    rates["LeverIK.step per sample"] = n / _timed(
+        lambda: [ik.step(*a) for a in zip(t, angle, rate, acc)])
+    rates["IKStage.process (CDR in/out)"] = n / _timed(
+        lambda: [stage.process(p) for p in payloads])
+    m = min(n, int(args.reference_seconds * 1000) + 1)
+    ref = fresh(ReferenceIK, oracle_model(model))
+    reference = m / _timed(lambda: [ref.step(*a) for a in zip(t[:m], angle[:m], rate[:m],
+                                                              acc[:m])])
+    rates["numpy reference LeverIK.step"] = reference
+
+    print(f"IK on {n} samples of {SAMPLE.name} ({stage.hardware_id}); "
+          f"max Newton iterations {stage.max_iterations}")
+    print(f"{'path':<36} {'samples/s':>10} {'us each':>9} {'x reference':>12}")
+    for name, value in rates.items():
+        print(f"{name:<36} {value:>10.0f} {1e6 / value:>9.1f} {value / reference:>12.1f}")
+    if not args.no_process:
+        total = len(messages)
+        with tempfile.TemporaryDirectory() as tmp:
+            arm = Path(sys.executable).with_name("arm")
+            wall = _timed(lambda: subprocess.run(
+                [str(arm), "process", str(SAMPLE), "-o", str(Path(tmp) / "run")], check=True,
+                stdout=subprocess.DEVNULL))
+        print(f"{'arm process, whole log, end to end':<36} {total / wall:>10.0f} "
+              f"{1e6 * wall / total:>9.1f} {total / wall / reference:>12.1f}"
+              f"   ({total} samples in {wall:.1f} s, start-up included)")
 
 
 if __name__ == "__main__":
