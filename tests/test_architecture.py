@@ -28,6 +28,7 @@ ROS_SUFFIXES = ("_msgs", "_srvs", "_interfaces")
 ROS_MODULES = {"rclpy", "rosidl_parser", "rosidl_runtime_py", "builtin_interfaces"}
 #: Python modules with a rosdep key.
 PYTHON_KEYS = {"numpy": "python3-numpy", "scipy": "python3-scipy", "yaml": "python3-yaml",
+               "numba": "python3-numba",
                "matplotlib": "python3-matplotlib", "mcap": "python3-mcap",
                "mcap_ros2": "python3-mcap-ros2", "zstandard": "python3-zstandard",
                "lz4": "python3-lz4", "pytest": "python3-pytest"}

@@ -10,6 +10,7 @@
 
   <exec_depend>arm_model</exec_depend>
   <exec_depend>arm_pipeline</exec_depend>
+  <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
 
   <test_depend>python3-pytest</test_depend>

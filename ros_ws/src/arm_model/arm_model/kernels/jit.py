@@ -53,7 +53,8 @@ def cache_root() -> Path:
 
 
 def source_digest(folder: Path, upstream: Iterable[str] = ()) -> str:
-    """SHA-256 (16 hex digits) over the ``*.py`` files of ``folder`` and the ``upstream`` digests."""
+    """SHA-256 (16 hex digits) of the ``*.py`` files of ``folder`` and the ``upstream``
+    digests."""
     h = hashlib.sha256()
     for path in sorted(folder.glob("*.py")):
         h.update(path.name.encode())

@@ -138,9 +138,10 @@ def moment_columns(frames, body, p):
 
 
 @kernel
-def point_jacobian_add(frames, body, p, sign, out):
-    """out += sign * dp/dq (3, 7) for the world point ``p`` (3,) fixed to ``body``."""
-    axes, anchors = frames.axes, frames.anchors
+def point_jacobian_add(axes, anchors, body, p, sign, out):
+    """out += sign * dp/dq (3, 7) for the world point ``p`` (3,) fixed to ``body``, from the
+    joint ``axes`` and ``anchors`` (7, 3) of :class:`Frames` (passed apart: handing a tuple of
+    arrays to a kernel costs a reference-count update per array, per call)."""
     for j in range(7):
         if BODY_JOINTS[body, j] != 0.0:
             rx, ry, rz = p[0] - anchors[j, 0], p[1] - anchors[j, 1], p[2] - anchors[j, 2]
@@ -154,7 +155,7 @@ def point_jacobian_add(frames, body, p, sign, out):
 def point_jacobian(frames, body, p):
     """dp/dq [m/rad] (3, 7) of the world point ``p`` (3,) fixed to ``body``."""
     out = np.zeros((3, 7))
-    point_jacobian_add(frames, body, p, 1.0, out)
+    point_jacobian_add(frames.axes, frames.anchors, body, p, 1.0, out)
     return out
 
 
@@ -206,9 +207,10 @@ def point_bias(frames, body, p, qd):
 
 
 @kernel
-def _add_projected_curvature(axes, columns, u, weight, out):
-    r"""out[i, j] += weight * columns[l] . (u x a_e), (e, l) the earlier and later of (i, j):
-    the projection on u of :math:`a_e \times` columns[l] (zero columns give zero entries)."""
+def _add_projected_curvature(axes, d, u, weight, out):
+    r"""out[i, j] += weight * d[:, l] . (u x a_e), (e, l) the earlier and later of (i, j): the
+    projection on u of :math:`a_e \times d_l` for the columns d (3, 7) of a point Jacobian
+    (zero columns give zero entries)."""
     b = np.empty((7, 3))
     for e in range(7):
         b[e, 0] = u[1] * axes[e, 2] - u[2] * axes[e, 1]
@@ -217,27 +219,27 @@ def _add_projected_curvature(axes, columns, u, weight, out):
     for i in range(7):
         for j in range(i + 1):
             e, l = _earlier_later(i, j)
-            v = weight * (columns[l, 0] * b[e, 0] + columns[l, 1] * b[e, 1]
-                          + columns[l, 2] * b[e, 2])
+            v = weight * (d[0, l] * b[e, 0] + d[1, l] * b[e, 1] + d[2, l] * b[e, 2])
             out[i, j] += v
             if i != j:
                 out[j, i] += v
 
 
 @kernel
-def projected_point_hessian_add(frames, body, p, u, weight, c, out):
+def projected_point_hessian_add(frames, body, p, u, weight, jac, out):
     r"""out += weight * (u . d2p/dq_i dq_j) (7, 7) for the point ``p`` of ``body`` and a
     vector ``u`` (3,): :math:`u \cdot (a_e \times c_l) = c_l \cdot (u \times a_e)`, without
-    the (3, 7, 7) tensor. ``c`` (7, 3) is scratch space."""
-    moment_columns_into(frames, body, p, c)
-    _add_projected_curvature(frames.axes, c, u, weight, out)
+    the (3, 7, 7) tensor. ``jac`` (3, 7) is scratch space (it ends as dp/dq)."""
+    jac[:, :] = 0.0
+    point_jacobian_add(frames.axes, frames.anchors, body, p, 1.0, jac)
+    _add_projected_curvature(frames.axes, jac, u, weight, out)
 
 
 @kernel
 def projected_point_hessian(frames, body, p, u):
     r"""``u . d2p/dq_i dq_j`` (7, 7) for the point ``p`` of ``body`` and a vector ``u`` (3,)."""
     h = np.zeros((7, 7))
-    projected_point_hessian_add(frames, body, p, u, 1.0, np.empty((7, 3)), h)
+    projected_point_hessian_add(frames, body, p, u, 1.0, np.empty((3, 7)), h)
     return h
 
 
@@ -263,7 +265,9 @@ def angular_bias(frames, body, qd):
         sx = sy = sz = 0.0  # sum of a_e qd_e over the joints before l
         for e in range(7):
             if CHAIN_RANK[e] < CHAIN_RANK[l]:
-                sx, sy, sz = sx + qd[e] * axes[e, 0], sy + qd[e] * axes[e, 1], sz + qd[e] * axes[e, 2]
+                sx += qd[e] * axes[e, 0]
+                sy += qd[e] * axes[e, 1]
+                sz += qd[e] * axes[e, 2]
         wx, wy, wz = qd[l] * axes[l, 0], qd[l] * axes[l, 1], qd[l] * axes[l, 2]
         out[0] += sy * wz - sz * wy
         out[1] += sz * wx - sx * wz
@@ -326,7 +330,7 @@ def hand_curvature(arm, frames, multipliers):
     :math:`\lambda_{4:6} \cdot (a_j \times a_i)` for j strictly before i."""
     out = np.zeros((7, 7))
     projected_point_hessian_add(frames, HAND, grip_point(arm, frames), multipliers[:3], 1.0,
-                                np.empty((7, 3)), out)
+                                np.empty((3, 7)), out)
     axes, u = frames.axes, multipliers[3:]
     for i in range(7):
         for j in range(7):

@@ -45,16 +45,17 @@ def muscle_lengths(arm, frames):
 
 
 @kernel
-def _path(arm, frames, i, p1, p2, dd):
-    """(l [m], e (3,)) of muscle i; writes D = dd/dq (3, 7) into ``dd``."""
+def _path(axes, anchors, origin_body, insertion_body, p1, p2, e, dd):
+    """Length l [m] of the muscle from ``p1`` (on ``origin_body``) to ``p2``; writes its unit
+    direction into ``e`` (3,) and D = dd/dq into ``dd`` (3, 7). (Arrays, not the ArmData and
+    Frames tuples: passing a tuple costs a reference-count update per member, per call.)"""
     dx, dy, dz = p2[0] - p1[0], p2[1] - p1[1], p2[2] - p1[2]
     length = np.sqrt(dx * dx + dy * dy + dz * dz)
-    e = np.empty(3)
     e[0], e[1], e[2] = dx / length, dy / length, dz / length
     dd[:, :] = 0.0
-    point_jacobian_add(frames, arm.insertion_body[i], p2, 1.0, dd)
-    point_jacobian_add(frames, arm.origin_body[i], p1, -1.0, dd)
-    return length, e
+    point_jacobian_add(axes, anchors, insertion_body, p2, 1.0, dd)
+    point_jacobian_add(axes, anchors, origin_body, p1, -1.0, dd)
+    return length
 
 
 @kernel
@@ -69,15 +70,17 @@ def muscle_jacobian(arm, frames):
     """Lengths l [m] (25,) and the length Jacobian L = dl/dq [m/rad] (25, 7)."""
     p1, p2 = muscle_points(arm, frames)
     n = p1.shape[0]
-    lengths, jac, dd = np.empty(n), np.empty((n, 7)), np.empty((3, 7))
+    lengths, jac, dd, e = np.empty(n), np.empty((n, 7)), np.empty((3, 7)), np.empty(3)
+    axes, anchors = frames.axes, frames.anchors
     for i in range(n):
-        lengths[i], e = _path(arm, frames, i, p1[i], p2[i], dd)
+        lengths[i] = _path(axes, anchors, arm.origin_body[i], arm.insertion_body[i],
+                           p1[i], p2[i], e, dd)
         _project(e, dd, jac[i])
     return lengths, jac
 
 
 @kernel
-def _add_length_hessian(frames, weight, length, e, dd, row, out):
+def _add_length_hessian(axes, weight, length, e, dd, row, out):
     """out += weight * d2l/dq2 (7, 7) of one muscle from its path terms: length [m], unit
     direction e (3,), D (3, 7) and its length Jacobian row (7,)."""
     scale = weight / length
@@ -89,7 +92,7 @@ def _add_length_hessian(frames, weight, length, e, dd, row, out):
             if r != k:
                 out[k, r] += v
     # e . d2d/dq_i dq_j = e . (a_e x (c_l(P2) - c_l(P1))) = D[:, l] . (e x a_e)
-    _add_projected_curvature(frames.axes, dd.T.copy(), e, weight, out)
+    _add_projected_curvature(axes, dd, e, weight, out)
 
 
 @kernel
@@ -98,11 +101,13 @@ def muscle_hessians(arm, frames):
     p1, p2 = muscle_points(arm, frames)
     n = p1.shape[0]
     lengths, jac, hess = np.empty(n), np.empty((n, 7)), np.zeros((n, 7, 7))
-    dd = np.empty((3, 7))
+    dd, e = np.empty((3, 7)), np.empty(3)
+    axes, anchors = frames.axes, frames.anchors
     for i in range(n):
-        lengths[i], e = _path(arm, frames, i, p1[i], p2[i], dd)
+        lengths[i] = _path(axes, anchors, arm.origin_body[i], arm.insertion_body[i],
+                           p1[i], p2[i], e, dd)
         _project(e, dd, jac[i])
-        _add_length_hessian(frames, 1.0, lengths[i], e, dd, jac[i], hess[i])
+        _add_length_hessian(axes, 1.0, lengths[i], e, dd, jac[i], hess[i])
     return lengths, jac, hess
 
 
@@ -113,12 +118,14 @@ def weighted_hessian(arm, frames, weights):
     p1, p2 = muscle_points(arm, frames)
     n = p1.shape[0]
     lengths, jac, total = np.empty(n), np.empty((n, 7)), np.zeros((7, 7))
-    dd = np.empty((3, 7))
+    dd, e = np.empty((3, 7)), np.empty(3)
+    axes, anchors = frames.axes, frames.anchors
     for i in range(n):
-        lengths[i], e = _path(arm, frames, i, p1[i], p2[i], dd)
+        lengths[i] = _path(axes, anchors, arm.origin_body[i], arm.insertion_body[i],
+                           p1[i], p2[i], e, dd)
         _project(e, dd, jac[i])
         if weights[i] != 0.0:
-            _add_length_hessian(frames, weights[i], lengths[i], e, dd, jac[i], total)
+            _add_length_hessian(axes, weights[i], lengths[i], e, dd, jac[i], total)
     return lengths, jac, total
 
 
@@ -132,9 +139,11 @@ def passive_energy_terms(arm, frames, exact):
     p1, p2 = muscle_points(arm, frames)
     n = p1.shape[0]
     grad, hess = np.zeros(7), np.zeros((7, 7))
-    dd, row = np.empty((3, 7)), np.empty(7)
+    dd, row, e = np.empty((3, 7)), np.empty(7), np.empty(3)
+    axes, anchors = frames.axes, frames.anchors
     for i in range(n):
-        length, e = _path(arm, frames, i, p1[i], p2[i], dd)
+        length = _path(axes, anchors, arm.origin_body[i], arm.insertion_body[i],
+                       p1[i], p2[i], e, dd)
         _project(e, dd, row)
         x = length / arm.optimal_length[i]
         force = arm.peak_force[i] * f3(x)
@@ -144,5 +153,5 @@ def passive_energy_terms(arm, frames, exact):
             for k in range(7):
                 hess[r, k] += row[r] * stiffness * row[k]
         if exact:
-            _add_length_hessian(frames, force, length, e, dd, row, hess)
+            _add_length_hessian(axes, force, length, e, dd, row, hess)
     return grad, hess
