@@ -42,7 +42,7 @@ from typing import NamedTuple
 import numpy as np
 
 from arm_model.kernels.kinematics import forward, grip_point, hand_curvature, hand_jacobian
-from arm_model.kernels.linalg import solve_kkt
+from arm_model.kernels.linalg import dot, matvec, solve_kkt
 from arm_model.kernels.muscles import passive_energy_terms
 from arm_model.kernels.so3 import log_so3, matmul3
 
@@ -125,13 +125,13 @@ def position(arm, settings, target_position, target_rotation, q_start, q_prev, m
     for it in range(1, settings.max_iterations + 1):
         iterations = it
         grad, hess = configuration_terms(arm, settings, q, frames)
-        grad = grad + 2.0 * w_q * (mass @ (q - q_prev))
+        grad = grad + 2.0 * w_q * matvec(mass, q - q_prev)
         hess = hess + 2.0 * w_q * mass
         if use_curvature:
             hess = hess + hand_curvature(arm, frames, lam)
         dq, lam = solve_kkt(hess, hand_jacobian(arm, frames), -grad, err)
         use_curvature = True
-        norm = np.sqrt(dq @ dq)
+        norm = np.sqrt(dot(dq, dq))
         if norm > settings.max_step:
             dq = dq * (settings.max_step / norm)
         q = q + dq
@@ -158,8 +158,9 @@ def velocity(settings, mass, jacobian, twist, qd_ref, qd_prev):
     """Velocity level: (qd [rad/s] (7,), residual J qd - twist (6,))."""
     r = np.diag(settings.velocity_weights)
     w = settings.w_qd
-    qd, _ = solve_kkt(r + w * mass, jacobian, r @ qd_ref + w * (mass @ qd_prev), twist)
-    return qd, jacobian @ qd - twist
+    qd, _ = solve_kkt(r + w * mass, jacobian, matvec(r, qd_ref) + w * matvec(mass, qd_prev),
+                      twist)
+    return qd, matvec(jacobian, qd) - twist
 
 
 @kernel
@@ -167,6 +168,6 @@ def acceleration(settings, mass, jacobian, bias, task_acceleration, qdd_ref, qdd
     """Acceleration level, ``bias`` = J-dot q-dot (6,): (qdd [rad/s^2] (7,),
     residual J qdd + bias - a_task (6,))."""
     w = settings.w_qdd
-    qdd, _ = solve_kkt((1.0 + w) * mass, jacobian, mass @ qdd_ref + w * (mass @ qdd_prev),
-                       task_acceleration - bias)
-    return qdd, jacobian @ qdd + bias - task_acceleration
+    linear = matvec(mass, qdd_ref) + w * matvec(mass, qdd_prev)
+    qdd, _ = solve_kkt((1.0 + w) * mass, jacobian, linear, task_acceleration - bias)
+    return qdd, matvec(jacobian, qdd) + bias - task_acceleration

@@ -21,7 +21,7 @@ import numpy as np
 
 from arm_model.kernels.dynamics import mass_matrix
 from arm_model.kernels.kinematics import forward, hand_bias, hand_jacobian
-from arm_model.kernels.linalg import solve_kkt
+from arm_model.kernels.linalg import dot, solve_kkt
 
 from .jit import kernel
 from .lever import grip_acceleration, grip_pose, grip_twist
@@ -73,7 +73,7 @@ def new_state(q: np.ndarray) -> IKState:
 def reach_status(arm, settings, target_position, info):
     """STATUS_UNREACHABLE (distance in info[0]) if the target is beyond the reach, else OK."""
     d = target_position - arm.shoulder
-    distance = np.sqrt(d @ d)
+    distance = np.sqrt(dot(d, d))
     if distance > settings.reach:
         info[0] = distance
         return STATUS_UNREACHABLE
@@ -108,7 +108,7 @@ def step(arm, settings, lever, state, t, angle, rate, acc, out_q, out_qd, out_qd
     target_position, target_rotation = grip_pose(lever, angle)
     if state.flags[0]:
         d = target_position - state.grip
-        jump = np.sqrt(d @ d)
+        jump = np.sqrt(dot(d, d))
         if jump > settings.max_grip_step:
             info[0] = jump
             return STATUS_JUMP

@@ -28,6 +28,7 @@ import numpy as np
 
 from .jit import kernel
 from .kinematics import angular_bias, angular_jacobian, body_point, point_bias, point_jacobian
+from .linalg import dot, matvec, vecmat
 from .so3 import cross, matvec3
 
 #: Body index of the moving bodies, in the order of ArmData.mass: humerus, ulna, radius, hand.
@@ -85,7 +86,7 @@ def _gravity(arm, frames, field):
     g = np.zeros(7)
     for k in range(4):
         _, jv, _, _ = _body(arm, frames, k)
-        g -= arm.mass[k] * (field @ jv)
+        g -= arm.mass[k] * vecmat(field, jv)
     return g
 
 
@@ -107,12 +108,12 @@ def inverse_dynamics(arm, frames, qd, qdd, field):
         com, jv, jw, iw = _body(arm, frames, k)
         _add_mass(m, arm.mass[k], jv, jw, iw)
         hv = point_bias(frames, body, com, qd)
-        w = jw @ qd
+        w = matvec(jw, qd)
         torque = matvec3(iw, angular_bias(frames, body, qd)) + cross(w, matvec3(iw, w))
-        h += arm.mass[k] * (hv @ jv) + torque @ jw
-        g -= arm.mass[k] * (field @ jv)
+        h += arm.mass[k] * vecmat(hv, jv) + vecmat(torque, jw)
+        g -= arm.mass[k] * vecmat(field, jv)
     m = 0.5 * (m + m.T)
-    return m @ qdd + h + g, m, h, g
+    return matvec(m, qdd) + h + g, m, h, g
 
 
 @kernel
@@ -121,8 +122,8 @@ def kinetic_energy(arm, frames, qd):
     total = 0.0
     for k in range(4):
         _, jv, jw, iw = _body(arm, frames, k)
-        v, w = jv @ qd, jw @ qd
-        total += arm.mass[k] * (v @ v) + w @ matvec3(iw, w)
+        v, w = matvec(jv, qd), matvec(jw, qd)
+        total += arm.mass[k] * dot(v, v) + dot(w, matvec3(iw, w))
     return 0.5 * total
 
 
@@ -132,5 +133,5 @@ def potential_energy(arm, frames, gravity):
     total = 0.0
     for k in range(4):
         com = body_point(frames, MOVING_BODIES[k], arm.com[k])
-        total -= arm.mass[k] * (com @ gravity)
+        total -= arm.mass[k] * dot(com, gravity)
     return total

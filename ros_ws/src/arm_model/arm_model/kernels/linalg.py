@@ -10,6 +10,40 @@ from .jit import kernel
 
 
 @kernel
+def dot(a, b):
+    """a . b for vectors of one length."""
+    s = 0.0
+    for i in range(a.shape[0]):
+        s += a[i] * b[i]
+    return s
+
+
+@kernel
+def matvec(a, x):
+    """a @ x for a (m, n) matrix and an (n,) vector (a loop: at these sizes numba's BLAS call
+    costs more than the product)."""
+    m, n = a.shape
+    out = np.empty(m)
+    for i in range(m):
+        s = 0.0
+        for j in range(n):
+            s += a[i, j] * x[j]
+        out[i] = s
+    return out
+
+
+@kernel
+def vecmat(x, a):
+    """x @ a (that is a^T x) for an (m,) vector and an (m, n) matrix."""
+    m, n = a.shape
+    out = np.zeros(n)
+    for i in range(m):
+        for j in range(n):
+            out[j] += x[i] * a[i, j]
+    return out
+
+
+@kernel
 def lu_factor(a):
     """LU factors (n, n) and pivots (n,) of ``a`` (partial pivoting; ``a`` is not modified).
     A zero pivot is left in place: the solve then gives inf/nan, which callers check."""
@@ -75,5 +109,5 @@ def solve_kkt(hessian, jacobian, linear, rhs):
     b[n:] = rhs
     lu, piv = lu_factor(kkt)
     x = lu_solve(lu, piv, b)
-    x += lu_solve(lu, piv, b - kkt @ x)
+    x += lu_solve(lu, piv, b - matvec(kkt, x))
     return x[:n].copy(), x[n:].copy()
