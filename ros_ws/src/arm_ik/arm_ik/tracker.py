@@ -155,14 +155,16 @@ class LeverIK:
     def step(self, t: float, angle: float, rate: float, acceleration: float) -> IKSample:
         """Solve sample ``t`` [s] for lever angle [rad], rate [rad/s], acceleration [rad/s^2]."""
         state = self._require_state()
-        q, qd, qdd, res = np.empty(7), np.empty(7), np.empty(7), np.empty((3, 6))
-        status = _k.step(self.model.data, self._settings, self._lever, state, float(t),
-                         float(angle), float(rate), float(acceleration), q, qd, qdd, res,
-                         self._info)
+        q, qd, qdd, res = np.empty((1, 7)), np.empty((1, 7)), np.empty((1, 7)), np.empty((1, 3, 6))
+        iterations = np.zeros(1, dtype=np.int64)
+        one = np.empty((4, 1))
+        one[:, 0] = t, angle, rate, acceleration
+        _, status = _k.track(self.model.data, self._settings, self._lever, state, one[0], one[1],
+                             one[2], one[3], q, qd, qdd, res, iterations, self._info)
         if status != _k.STATUS_OK:
             self._raise(status, self._info, t)
-        res = res @ self._s6.T
-        self._last = IKSample(float(t), q, qd, qdd, res[0], res[1], res[2], int(self._info[2]))
+        r = res[0] @ self._s6.T
+        self._last = IKSample(float(t), q[0], qd[0], qdd[0], r[0], r[1], r[2], int(iterations[0]))
         return self._last
 
     def track(self, t: NDArray, angle: NDArray, rate: NDArray, acceleration: NDArray

@@ -107,7 +107,7 @@ def _max_abs(v):
     return np.max(np.abs(v))
 
 
-@kernel
+@kernel.inlined
 def position(arm, settings, target_position, target_rotation, q_start, q_prev, mass,
              multipliers, have_multipliers, w_q):
     """The position level from ``q_start`` [rad] (7,), the distance term anchored at ``q_prev``

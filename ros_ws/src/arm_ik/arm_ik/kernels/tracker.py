@@ -98,7 +98,7 @@ def initial_posture(arm, settings, lever, angle, guess, out, info):
     return STATUS_OK
 
 
-@kernel
+@kernel.inlined
 def step(arm, settings, lever, state, t, angle, rate, acc, out_q, out_qd, out_qdd, residuals,
          info):
     """Solve the sample at time ``t`` [s] for lever angle [rad], rate [rad/s] and acceleration

@@ -79,6 +79,16 @@ class KernelSet:
         self.cache_dir = cache_root() / f"{name}-{self.digest}"
 
     def __call__(self, function: Callable) -> Callable:
+        return self._jit(function)
+
+    def inlined(self, function: Callable) -> Callable:
+        """A kernel that is inlined into its callers at numba IR level instead of being
+        compiled on its own (for the large bodies called from one or two kernels only: each
+        separately compiled kernel is optimized again inside every caller, and that repeated
+        LLVM work is most of the set-up's compile time)."""
+        return self._jit(function, inline="always")
+
+    def _jit(self, function: Callable, **options) -> Callable:
         # numba reads config.CACHE_DIR when the dispatcher creates its cache: set it for this
         # one decoration only, so other numba users in the process keep their own setting.
         saved = numba_config.CACHE_DIR
@@ -86,7 +96,7 @@ class KernelSet:
         try:
             # error_model="numpy": a division by zero gives inf/nan as in numpy (the callers
             # check finiteness), not a ZeroDivisionError from inside compiled code.
-            return numba.njit(cache=True, nogil=True, error_model="numpy")(function)
+            return numba.njit(cache=True, nogil=True, error_model="numpy", **options)(function)
         finally:
             numba_config.CACHE_DIR = saved
 

@@ -94,7 +94,7 @@ def forward(arm, q):
     return Frames(rotation, origin, axes, anchors)
 
 
-@kernel
+@kernel.inlined
 def body_point_into(frames, body, local, out):
     """out = world position [m] (3,) of the point ``local`` (3,) of body ``body``."""
     r, o = frames.rotation[body], frames.origin[body]
@@ -114,7 +114,7 @@ def body_point(frames, body, local):
 # Newton iterations), so they write scalars into one output array instead of building
 # temporaries: a heap allocation costs more than the arithmetic at these sizes.
 
-@kernel
+@kernel.inlined
 def moment_columns_into(frames, body, p, out):
     """out[j] = a_j x (p - o_j) where joint j moves ``body``, else 0; ``out`` (7, 3) [m/rad]."""
     axes, anchors = frames.axes, frames.anchors
@@ -137,7 +137,7 @@ def moment_columns(frames, body, p):
     return c
 
 
-@kernel
+@kernel.inlined
 def point_jacobian_add(axes, anchors, body, p, sign, out):
     """out += sign * dp/dq (3, 7) for the world point ``p`` (3,) fixed to ``body``, from the
     joint ``axes`` and ``anchors`` (7, 3) of :class:`Frames` (passed apart: handing a tuple of
@@ -159,7 +159,7 @@ def point_jacobian(frames, body, p):
     return out
 
 
-@kernel
+@kernel.inlined
 def _earlier_later(i, j):
     if CHAIN_RANK[j] <= CHAIN_RANK[i]:
         return j, i

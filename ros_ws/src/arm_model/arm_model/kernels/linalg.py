@@ -9,7 +9,7 @@ import numpy as np
 from .jit import kernel
 
 
-@kernel
+@kernel.inlined
 def dot(a, b):
     """a . b for vectors of one length."""
     s = 0.0
@@ -18,7 +18,7 @@ def dot(a, b):
     return s
 
 
-@kernel
+@kernel.inlined
 def matvec(a, x):
     """a @ x for a (m, n) matrix and an (n,) vector (a loop: at these sizes numba's BLAS call
     costs more than the product)."""
@@ -32,7 +32,7 @@ def matvec(a, x):
     return out
 
 
-@kernel
+@kernel.inlined
 def vecmat(x, a):
     """x @ a (that is a^T x) for an (m,) vector and an (m, n) matrix."""
     m, n = a.shape

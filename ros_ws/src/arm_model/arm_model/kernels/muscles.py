@@ -44,7 +44,7 @@ def muscle_lengths(arm, frames):
     return out
 
 
-@kernel
+@kernel.inlined
 def _path(axes, anchors, origin_body, insertion_body, p1, p2, e, dd):
     """Length l [m] of the muscle from ``p1`` (on ``origin_body``) to ``p2``; writes its unit
     direction into ``e`` (3,) and D = dd/dq into ``dd`` (3, 7). (Arrays, not the ArmData and
@@ -58,7 +58,7 @@ def _path(axes, anchors, origin_body, insertion_body, p1, p2, e, dd):
     return length
 
 
-@kernel
+@kernel.inlined
 def _project(e, dd, out):
     """out = e^T D (7,) for e (3,), D (3, 7)."""
     for j in range(7):

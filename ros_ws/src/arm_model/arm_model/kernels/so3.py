@@ -11,7 +11,7 @@ import numpy as np
 from .jit import kernel
 
 
-@kernel
+@kernel.inlined
 def rot_x(angle):
     """Rotation matrix about x by ``angle`` [rad], shape (3, 3)."""
     c, s = np.cos(angle), np.sin(angle)
@@ -22,7 +22,7 @@ def rot_x(angle):
     return r
 
 
-@kernel
+@kernel.inlined
 def rot_y(angle):
     """Rotation matrix about y by ``angle`` [rad], shape (3, 3)."""
     c, s = np.cos(angle), np.sin(angle)
@@ -33,7 +33,7 @@ def rot_y(angle):
     return r
 
 
-@kernel
+@kernel.inlined
 def rot_z(angle):
     """Rotation matrix about z by ``angle`` [rad], shape (3, 3)."""
     c, s = np.cos(angle), np.sin(angle)
@@ -44,7 +44,7 @@ def rot_z(angle):
     return r
 
 
-@kernel
+@kernel.inlined
 def skew(w):
     """Cross-product matrix of ``w`` (3,): ``skew(w) @ v == w x v``."""
     k = np.zeros((3, 3))
@@ -54,7 +54,7 @@ def skew(w):
     return k
 
 
-@kernel
+@kernel.inlined
 def cross(a, b):
     """a x b for 3-vectors."""
     out = np.empty(3)
@@ -64,13 +64,13 @@ def cross(a, b):
     return out
 
 
-@kernel
+@kernel.inlined
 def dot3(a, b):
     """a . b for 3-vectors."""
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
-@kernel
+@kernel.inlined
 def matmul3(a, b):
     """a @ b for 3x3 matrices."""
     out = np.empty((3, 3))
@@ -80,7 +80,7 @@ def matmul3(a, b):
     return out
 
 
-@kernel
+@kernel.inlined
 def matvec3(a, v):
     """a @ v for a 3x3 matrix and a 3-vector."""
     out = np.empty(3)
