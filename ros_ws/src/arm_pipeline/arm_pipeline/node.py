@@ -4,12 +4,13 @@
 
 - the stage's ``Config`` fields declared as ROS parameters (same names, types, defaults), plus
   ``queue_depth`` (KEEP_LAST depth of the input and every output, :mod:`arm_pipeline.qos`);
-- a raw (serialized) subscription to the input topic, waited on by a wait set of its own and
-  drained per wake-up (:class:`arm_rostools.pump.SubscriptionPump`,
-  :func:`arm_rostools.drain.drain`: the executor's per-wake-up work, 40 % of a compute-free
-  stage's time, is left to the timers and services), and raw publishing of the bytes the
-  stage returns: the node never converts a message itself, so it publishes exactly what the
-  batch path writes;
+- a raw (serialized) subscription to the input topic, waited on by a wait set of its own
+  (:class:`arm_rostools.pump.SubscriptionPump`: the executor's per-wake-up work, 40 % of a
+  compute-free stage's time at 1 kHz, is left to the timers and services); every wake-up
+  takes all that is queued into the node's own FIFO (:attr:`StageNode.backlog`: a long
+  middleware queue makes Fast DDS slower per sample, see :meth:`StageNode.take_input`) and
+  processes it in order; raw publishing of the bytes the stage returns: the node never
+  converts a message itself, so it publishes exactly what the batch path writes;
 - progress: the stage's diagnostics on a wall-clock timer whenever samples were processed
   since the last report, so a supervisor follows a run without subscribing to 1 kHz outputs;
 - the failure latch: the first sample the stage cannot process publishes diagnostics ERROR,
@@ -56,6 +57,8 @@ class StageNode(Node):
     DRAIN_BATCH = 256
     #: ... and for at most this long [s] (a slow stage still reports progress on time).
     PROCESS_SLICE_S = 0.05
+    #: Messages moved from the middleware to the backlog per take at most (a bound only).
+    TAKE_LIMIT = 100_000
     #: Wall-time period of the progress report on /diagnostics [s].
     PROGRESS_PERIOD = 0.25
 
@@ -93,9 +96,6 @@ class StageNode(Node):
     def _take_queued(self) -> int:
         """Move every input message queued in the middleware to :attr:`backlog` (in order)."""
         return drain(self.sub, self.backlog.append, raw=True, limit=self.TAKE_LIMIT)
-
-    #: Messages moved from the middleware per take at most (a bound, not a batching knob).
-    TAKE_LIMIT = 100_000
 
     def take_input(self, limit: int | None = None) -> int:
         """Take what the middleware holds, then process up to ``limit`` (default

@@ -3,20 +3,20 @@
 rclpy's executor rebuilds its wait set in Python on every wake-up from every entity of its
 nodes (subscriptions, timers, services, guard conditions and the QoS event handlers every
 publisher and subscription carries), then wraps the one callback it runs in a task: about
-0.2-0.3 ms of Python per wake-up on the 2-core development VM. :func:`arm_rostools.drain.drain`
+0.3 ms of Python per wake-up on the 2-core development VM. :func:`arm_rostools.drain.drain`
 spreads that over the messages already queued, but a stream that arrives one message at a
 time (a 1 kHz topic played in real time) wakes the executor once per message: in ``arm run``
 with a compute-free stage (``bench/bench_live.py``) the executor's own work was about 85 % of
 the recorder's busy time (over half a core) and 40 % of the stage node's.
 
 A :class:`SubscriptionPump` waits on the subscriptions given to it, and nothing else, with one
-rcl wait set built once; when one is ready it calls that subscription's ``on_ready`` (which
-takes what is queued, e.g. with :func:`~arm_rostools.drain.drain`). Everything else of the
-node (timers, services, parameter events, subscriptions not in the pump) is left to the
-executor, which the pump runs without blocking (``spin_once(0)``) at least every
-``service_period_s`` and whenever its own wait times out; the pumped subscriptions stay
-registered with the node as usual, so that executor pass may serve them too (the same FIFO
-queue: order is kept whichever path takes a message).
+rcl wait set (built once, refilled per wait); when one is ready it calls that subscription's
+``on_ready`` (which takes what is queued, e.g. with :func:`~arm_rostools.drain.drain`).
+Everything else of the node (timers, services, parameter events, subscriptions not in the
+pump) is left to the executor, which the pump runs without blocking (``spin_once(0)``) every
+``service_period_s``; the pumped subscriptions stay registered with the node as usual, so that
+executor pass may serve one of their messages too (the same FIFO queue: order is kept
+whichever path takes a message). ``batch_interval_s`` trades latency for fewer wake-ups.
 """
 
 from __future__ import annotations

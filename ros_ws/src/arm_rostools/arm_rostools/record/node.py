@@ -5,7 +5,8 @@
 matching the publishers' offers (:func:`arm_rostools.qos_adapt.adapt_request_to_offers`), and
 writes each message to a :class:`~arm_rostools.bags.BagWriter` (the ROS-free bag format). The
 subscriptions are waited on by a wait set of their own and drained per wake-up
-(:class:`arm_rostools.pump.SubscriptionPump`); the executor serves the discovery timer.
+(:class:`arm_rostools.pump.SubscriptionPump`); the executor serves the discovery timer (with
+``use_sim_time`` the executor waits on everything, /clock included, as before).
 :func:`record` runs it in a process until SIGINT/SIGTERM; :func:`main` is ``arm_recorder`` /
 ``python -m arm_rostools.record``. Behaviour, timestamps and QoS: ``docs/rostools/recorder.md``.
 """
@@ -200,6 +201,12 @@ class Recorder(Node):
 
         return on_message, take
 
+    @property
+    def batching(self) -> bool:
+        """Whether the recorder takes what arrived in the last :attr:`BATCH_INTERVAL_S` in one
+        go (every subscription keep-all, no sim time) rather than waking per message."""
+        return self._batching
+
     # -- running -----------------------------------------------------------------------------
     def request_stop(self, *_args) -> None:
         self._stop = True
@@ -217,21 +224,29 @@ class Recorder(Node):
         if own:
             executor = SingleThreadedExecutor(context=self.context)
         executor.add_node(self)
-        self._pump = pump = SubscriptionPump(
-            executor, self.context,
-            batch_interval_s=self.BATCH_INTERVAL_S if self._batching else 0.0)
-        for topic, take in self._takers.items():
-            pump.add(self._subs[topic], take)
+        if self.use_sim_time:
+            # the node clock follows /clock, a subscription of the executor's: it must see
+            # every /clock message before the recorded ones taken after it (log time = the
+            # clock at the take), so the executor waits on everything, as rclpy's spin does
+            def spin_once(timeout: float) -> None:
+                executor.spin_once(timeout_sec=timeout)
+        else:
+            self._pump = SubscriptionPump(
+                executor, self.context,
+                batch_interval_s=self.BATCH_INTERVAL_S if self._batching else 0.0)
+            for topic, take in self._takers.items():
+                self._pump.add(self._subs[topic], take)
+            spin_once = self._pump.spin_once
         try:
             while not self._stop and self.context.ok():
-                pump.spin_once(0.1)
+                spin_once(0.1)
             stop_at = last_change = time.monotonic()
             last_total = self.total
             while self.context.ok():
                 now = time.monotonic()
                 if now - last_change >= drain_quiet_s or now - stop_at >= drain_max_s:
                     break
-                pump.spin_once(0.02)
+                spin_once(0.02)
                 if self.total != last_total:
                     last_total, last_change = self.total, time.monotonic()
         finally:
