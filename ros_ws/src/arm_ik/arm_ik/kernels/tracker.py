@@ -144,12 +144,12 @@ def step(arm, settings, lever, state, t, angle, rate, acc, out_q, out_qd, out_qd
     twist = grip_twist(lever, angle, rate)
     task_acc = grip_acceleration(lever, angle, rate, acc)
     zeros = np.zeros(7)
+    # The first sample's references are the rates of the energy optimum itself (arm_ik.tracker).
+    hess = lagrangian_hessian(arm, settings, q, frames, mass, lam) if first else mass
     if first:
-        hess = lagrangian_hessian(arm, settings, q, frames, mass, lam)
         qd_ref, _ = solve_kkt(hess, jac, zeros, twist)
         qd_prev = qd_ref
     else:
-        hess = mass  # unused
         qd_ref, qd_prev = (q - q_prev) / h, state.qd
     qd, vres = velocity(settings, mass, jac, twist, qd_ref, qd_prev)
     bias = hand_bias(arm, frames, qd)

@@ -31,7 +31,7 @@ import numpy as np
 
 from .arm import HAND
 from .jit import kernel
-from .so3 import cross, dot3, matmul3, matvec3, rot_axis, rot_x, rot_y, rot_z
+from .so3 import cross, matmul3, matvec3, rot_axis, rot_x, rot_y, rot_z
 
 #: Position of each joint (q index) along the kinematic chain: q2, q3, q1, q4, q5, q6, q7.
 CHAIN_RANK = np.array([2, 0, 1, 3, 4, 5, 6])

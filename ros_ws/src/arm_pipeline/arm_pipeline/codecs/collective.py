@@ -17,7 +17,6 @@ from dataclasses import dataclass
 from rclpy.serialization import deserialize_message
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from arm_rostools import cdr
 
 from ..errors import MessageContractError
 from . import wire

@@ -18,7 +18,6 @@ from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from arm_rostools import cdr
 
 from ..errors import MessageContractError
 from . import wire
