@@ -20,13 +20,17 @@ Every variant runs in a process of its own, interleaved per repeat (the shared m
 changes; every variant sees the same mix). Printed per run: the real-time factor of the
 summary (sample time / wall time from the first to the last progress report of the stage; at
 rate 1 it cannot exceed ~1.0, so run at ``--rate`` > 1 too to see the headroom), the samples
-dropped (per-sample topics recorded vs. input), the wall time, and the CPU of each process
-during streaming (% of one core). ``--profile DIR`` attaches py-spy (``pip install py-spy``)
-to the player, the stage node and the recorder during streaming and prints where each
-spends its time.
+dropped (per-sample topics recorded vs. input), the wall time, the longest time between two
+progress changes (the stage reports every 0.25 s, so about 0.3 s is no stall) and the CPU of
+each process during streaming (% of one core; "arm run" is this process: the run's
+supervision and monitor). ``--profile DIR`` attaches py-spy (``pip install py-spy``) to the
+player, the stage node and the recorder during streaming (``--native``: with C/C++ frames,
+pausing the process per sample, which itself changes the timing) and prints where each spends
+its time; ``--keep DIR`` keeps the bags (their receive times show when each message moved).
+The numbers in ``docs/rostools/recorder.md`` and in ``arm_rostools.pump`` come from here.
 
 Usage: .venv/bin/python bench/bench_live.py [--seconds S] [--rate R [R ...]] [--repeat N]
-       [--real] [--baseline REV] [--profile DIR]
+       [--real] [--baseline REV] [--profile DIR [--native]] [--keep DIR]
 """
 
 from __future__ import annotations
@@ -195,7 +199,9 @@ class Watcher:
             for pid, role in _children().items():
                 self.pids.setdefault(role, pid)
             now = time.monotonic()
-            for role, pid in self.pids.items():
+            # "arm run": this process (live.run's supervision and its RunMonitor; the
+            # watcher's own polling is included, a fraction of a percent)
+            for role, pid in (*self.pids.items(), ("arm run", os.getpid())):
                 cpu = _cpu_s(pid)
                 if cpu is not None:
                     self.samples[role].append((now, cpu))
@@ -464,19 +470,27 @@ def main() -> int:
     for rate in args.rate:
         ref = None
         for variant, _ in variants:
-            rs = [r for r in results if r["variant"] == variant and r["rate"] == rate
-                  and "error" not in r]
+            runs = [r for r in results if r["variant"] == variant and r["rate"] == rate]
+            rs = [r for r in runs if "error" not in r and not r["problems"]]
+            bad = len(runs) - len(rs)
             if not rs:
+                print(f"  rate {rate:g} {variant:<9} every run failed")
                 continue
             rtf = [r["rtf"] for r in rs]
             drops = [r["drops"] for r in rs]
+            cpu = {role: [r["cpu"].get(role, float("nan")) for r in rs]
+                   for role in ("player", "stage", "recorder", "arm run")}
             print(f"  rate {rate:g} {variant:<9} RTF {min(rtf):.2f}-{max(rtf):.2f} "
                   f"(median {np.median(rtf):.2f}), drops {min(drops)}-{max(drops)}, "
-                  f"wall {min(r['wall_s'] for r in rs):.1f}-{max(r['wall_s'] for r in rs):.1f} s")
+                  f"wall {min(r['wall_s'] for r in rs):.1f}-{max(r['wall_s'] for r in rs):.1f} s"
+                  f"; CPU " + ", ".join(f"{k} {min(v):.0f}-{max(v):.0f} %"
+                                        for k, v in cpu.items())
+                  + (f"; {bad} failed run(s) left out" if bad else ""))
             if variant == "baseline":
-                ref = rs
+                ref = runs
             elif variant == "standin" and ref:
-                pairs = [b["rtf"] and s["rtf"] / b["rtf"] for b, s in zip(ref, rs)]
+                pairs = [s["rtf"] / b["rtf"] for b, s in zip(ref, runs)
+                         if "error" not in b and "error" not in s and b["rtf"]]
                 print(f"  rate {rate:g} standin / baseline RTF ratio per repeat: "
                       + ", ".join(f"{p:.2f}" for p in pairs))
     return 1 if failed else 0

@@ -90,6 +90,8 @@ class SubscriptionPump:
         if now < self._next_wake:  # batching: let more arrive before we look
             time.sleep(min(self._next_wake, deadline) - now)
             now = time.monotonic()
+            if now < self._next_wake:  # the caller's timeout came first
+                return 0
         ready = self._wait(max(0.0, min(deadline, self._next_service) - now))
         if not ready:
             if time.monotonic() >= self._next_service:
