@@ -155,3 +155,20 @@ def test_the_kernels_run_uncompiled_and_agree(tmp_path):
     assert np.max(np.abs(plain["H"] - m.muscle_geometry(q).hessian)) <= 1e-14
     assert np.max(np.abs(plain["q"] - s[-1].q)) <= 1e-12
     assert np.max(np.abs(plain["qdd"] - s[-1].qdd)) <= 1e-6
+
+
+def test_a_missing_kernel_cache_is_detected(tmp_path):
+    """`arm run` compiles first when the cache for the current kernel sources is missing
+    (arm_bringup.compile.missing); after set-up nothing is missing."""
+    import os
+    import subprocess
+    import sys
+
+    code = "from arm_bringup.compile import missing; print(','.join(missing()))"
+    env = {**os.environ, "ARM_KERNEL_CACHE": str(tmp_path / "empty")}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                         timeout=120, check=True).stdout.strip()
+    assert out == "arm_model,arm_ik"
+    from arm_bringup.compile import missing
+
+    assert missing() == []

@@ -24,12 +24,37 @@ def _warm(module: str) -> float:
     return time.perf_counter() - start
 
 
+def _kernel_sets():
+    from arm_ik.kernels.jit import kernel as ik_kernels
+    from arm_model.kernels.jit import kernel as model_kernels
+
+    return (model_kernels, ik_kernels)
+
+
+def missing() -> list[str]:
+    """Names of the kernel sets with no cache for their current sources (never compiled, or
+    edited since: the cache folder is named after a digest of the sources)."""
+    return [k.name for k in _kernel_sets()
+            if not (k.cache_dir.is_dir() and any(k.cache_dir.rglob("*.nbi")))]
+
+
+def ensure_compiled(stream=sys.stderr) -> None:
+    """Compile the kernels first if their cache is missing (e.g. a kernel source was edited
+    without running ``make``), so that no stage node spends its first sample compiling."""
+    stale = missing()
+    if stale:
+        print(f"arm: compiling the numba kernels of {', '.join(stale)} first (their cache is "
+              "missing or out of date; about a minute; `make` does this once)", file=stream,
+              flush=True)
+        if main() != 0:
+            raise RuntimeError("the numba kernels did not compile")
+
+
 def _prune() -> list[str]:
     """Remove cache folders whose digest is not a current one; return their names."""
-    from arm_ik.kernels.jit import kernel as ik_kernels
-    from arm_model.kernels.jit import cache_root, kernel as model_kernels
+    from arm_model.kernels.jit import cache_root
 
-    keep = {model_kernels.cache_dir.name, ik_kernels.cache_dir.name}
+    keep = {k.cache_dir.name for k in _kernel_sets()}
     root = cache_root()
     removed = []
     if root.is_dir():

@@ -30,6 +30,7 @@ from arm_rostools.bags import BagReader
 from arm_rostools.launch import Graph, NodeSpec
 from arm_rostools.ros_env import DomainLease
 
+from .compile import ensure_compiled
 from .errors import ArmBringupError
 from .inputs import read_collective
 from .monitor import RunMonitor
@@ -126,6 +127,7 @@ def run(input_path: str | Path, output: str | Path | None = None, *, rate: float
     """Run the live graph; returns the summary (``problems`` empty when nothing was lost)."""
     input_path = Path(input_path)
     src = read_collective(input_path)  # validates the input before any process starts
+    ensure_compiled()  # a stage node compiling in its first sample would stall the run
     n = len(src.messages)
     if output is None:
         output = Path("runs") / f"{input_path.stem}_{datetime.now():%Y%m%d-%H%M%S}"

@@ -73,6 +73,8 @@ class IKStage(SampleStage):
         weights = IKWeights(w_q=config.w_q, w_qd=config.w_qd, w_qdd=config.w_qdd)
         self.ik = LeverIK(ArmModel.preset(config.preset, self.cockpit.side), self.cockpit,
                           weights)
+        # compiled code loaded before the node subscribes, not inside the first sample
+        self.ik.load_kernels(NOMINAL_GUESS)
         self.model = self.ik.model
         self.names = tuple(self.model.joint_names)
         self.hardware_id = f"{config.preset}/{self.cockpit.side}/{self.cockpit.name}"

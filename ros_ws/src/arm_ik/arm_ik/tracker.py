@@ -123,6 +123,18 @@ class LeverIK:
     def last(self) -> IKSample | None:
         return self._last
 
+    def load_kernels(self, guess: NDArray) -> None:
+        """Load (or, with a stale cache, compile) the tracker's kernels now, not at the first
+        sample: one initial-posture solve at the lever's reference angle from ``guess`` [rad]
+        (its outcome is ignored) and a zero-sample ``track``. The state is left untouched."""
+        _k.initial_posture(
+            self.model.data, self._settings, self._lever, float(self.cockpit.reference_angle),
+            np.ascontiguousarray(guess, dtype=np.float64), np.empty(7), np.zeros(4))
+        empty, rows = np.empty(0), np.empty((0, 7))
+        _k.track(self.model.data, self._settings, self._lever, _k.new_state(np.zeros(7)), empty,
+                 empty, empty, empty, rows, rows, rows, np.empty((0, 3, 6)),
+                 np.zeros(0, dtype=np.int64), np.zeros(4))
+
     def check_reachable(self, target: Pose) -> None:
         """Raise UnreachableTargetError if the grip is beyond the arm's reach."""
         distance = float(np.linalg.norm(target.position - self.model.shoulder))
