@@ -16,7 +16,7 @@ PACKAGES := $(sort $(dir $(wildcard ros_ws/src/*/setup.py)))
 setup: $(KERNELS)
 
 $(STAMP): requirements.txt constraints.txt $(wildcard ros_ws/src/*/setup.py)
-	@echo "make: setting up $(VENV) (first time on a fresh machine: about 40 s)"
+	@echo "make: setting up $(VENV) (first time on a fresh machine: about 35 s)"
 	@$(PYTHON) -m venv $(VENV)
 	@$(BIN)/pip install --disable-pip-version-check -r requirements.txt -c constraints.txt \
 		> $(VENV)/pip.log 2>&1 || { cat $(VENV)/pip.log; exit 1; }
@@ -26,7 +26,7 @@ $(STAMP): requirements.txt constraints.txt $(wildcard ros_ws/src/*/setup.py)
 
 # numba kernels compiled once into the venv's cache (again whenever a kernel source changes)
 $(KERNELS): $(STAMP) $(KERNEL_SOURCES)
-	@echo "make: compiling the numba kernels (first time: about a minute)"
+	@echo "make: compiling the numba kernels (first time: about 40 s)"
 	@$(BIN)/python -m arm_bringup.compile
 	@touch $@
 

@@ -1,6 +1,6 @@
 """``python -m arm_bringup.compile``: compile every numba kernel once, into the kernel cache.
 
-``make setup`` runs it, so that no user-facing command pays the compile (about a minute of
+``make setup`` runs it, so that no user-facing command pays the compile (about 40 s of
 LLVM on a fresh machine; a cached load afterwards takes well under a second). The model's and
 the IK's kernels compile in two processes at once (they are independent until the IK links the
 model's). Cache folders of older kernel sources are removed. Exit 1 if a compile fails.
