@@ -109,52 +109,42 @@ def test_batch_entry_points_equal_the_single_posture_ones(side):
         model.inverse_dynamics(q, qd[:3], qdd)
 
 
-_UNCOMPILED = """
-import json, sys
-import numpy as np
-from arm_model import ArmModel
-from arm_ik.cockpit import load_cockpit
-from arm_ik.stage import NOMINAL_GUESS
-from arm_ik.tracker import LeverIK
-m = ArmModel.preset("collective_pilot", "left")
-q = np.linspace(-0.5, 0.6, 7)
-c = load_cockpit("collective")
-ik = LeverIK(m, c)
-ik.reset(ik.initial_posture(c.reference_angle, NOMINAL_GUESS))
-s = [ik.step(k * 1e-3, c.reference_angle + 1e-3 * k, 1.0, 0.0) for k in range(3)]
-json.dump({"J": m.hand_jacobian(q).tolist(), "tau": m.inverse_dynamics(q, q, q).tolist(),
-           "H": m.muscle_geometry(q).hessian.tolist(), "q": s[-1].q.tolist(),
-           "qdd": s[-1].qdd.tolist()}, sys.stdout)
-"""
-
-
-def test_the_kernels_run_uncompiled_and_agree(tmp_path):
-    """With NUMBA_DISABLE_JIT=1 the kernels are plain Python (for debugging and coverage):
-    the same source gives the compiled results."""
-    import json
-    import os
-    import subprocess
-    import sys
-
+def _sample_values() -> dict[str, list]:
+    """A few model quantities and IK samples (run compiled here, uncompiled in a subprocess)."""
     from arm_ik.cockpit import load_cockpit
     from arm_ik.stage import NOMINAL_GUESS
     from arm_ik.tracker import LeverIK
 
-    env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
-    out = subprocess.run([sys.executable, "-c", _UNCOMPILED], env=env, capture_output=True,
-                         text=True, timeout=300, check=True).stdout
-    plain = {k: np.array(v) for k, v in json.loads(out).items()}
     m = ArmModel.preset("collective_pilot", "left")
     q = np.linspace(-0.5, 0.6, 7)
     c = load_cockpit("collective")
     ik = LeverIK(m, c)
     ik.reset(ik.initial_posture(c.reference_angle, NOMINAL_GUESS))
     s = [ik.step(k * 1e-3, c.reference_angle + 1e-3 * k, 1.0, 0.0) for k in range(3)]
-    assert np.max(np.abs(plain["J"] - m.hand_jacobian(q))) <= 1e-14
-    assert np.max(np.abs(plain["tau"] - m.inverse_dynamics(q, q, q))) <= 1e-12
-    assert np.max(np.abs(plain["H"] - m.muscle_geometry(q).hessian)) <= 1e-14
-    assert np.max(np.abs(plain["q"] - s[-1].q)) <= 1e-12
-    assert np.max(np.abs(plain["qdd"] - s[-1].qdd)) <= 1e-6
+    return {"J": m.hand_jacobian(q).tolist(), "tau": m.inverse_dynamics(q, q, q).tolist(),
+            "H": m.muscle_geometry(q).hessian.tolist(), "q": s[-1].q.tolist(),
+            "qdd": s[-1].qdd.tolist()}
+
+
+def test_the_kernels_run_uncompiled_and_agree():
+    """With NUMBA_DISABLE_JIT=1 the kernels are plain Python (for debugging and coverage):
+    the same source gives the compiled results."""
+    import json
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    code = (f"import json, sys; sys.path.insert(0, {str(Path(__file__).parent)!r}); "
+            "import numba; assert numba.config.DISABLE_JIT; "
+            "from test_kernels import _sample_values; json.dump(_sample_values(), sys.stdout)")
+    env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                         text=True, timeout=300, check=True).stdout
+    plain = {k: np.array(v) for k, v in json.loads(out).items()}
+    compiled = {k: np.array(v) for k, v in _sample_values().items()}
+    for key, tol in (("J", 1e-14), ("tau", 1e-12), ("H", 1e-14), ("q", 1e-12), ("qdd", 1e-6)):
+        assert np.max(np.abs(plain[key] - compiled[key])) <= tol, key
 
 
 def test_a_missing_kernel_cache_is_detected(tmp_path):
