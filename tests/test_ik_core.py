@@ -32,10 +32,11 @@ def _sine(n, h=1e-3, amp_deg=2.0, hz=0.5, start=0.0, cockpit_name="collective"):
             -amp * w * w * np.sin(w * t))
 
 
+# left arm on the collective, right arm on the stepper (the ectomorph cannot reach the collective)
 @pytest.mark.parametrize("preset,cockpit_name", [
-    ("collective_pilot", "collective"), ("endomorph", "collective"),  # left arm
-    ("collective_pilot", "stepper"), ("thesis_reference", "stepper"),  # right arm
-    ("ectomorph", "stepper"), ("endomorph", "stepper")])  # (the ectomorph cannot reach the collective)
+    ("collective_pilot", "collective"), ("endomorph", "collective"),
+    ("collective_pilot", "stepper"), ("thesis_reference", "stepper"),
+    ("ectomorph", "stepper"), ("endomorph", "stepper")])
 def test_each_sample_equals_the_oracle(preset, cockpit_name):
     cockpit = load_cockpit(cockpit_name)
     model = ArmModel.preset(preset, cockpit.side)
@@ -45,7 +46,8 @@ def test_each_sample_equals_the_oracle(preset, cockpit_name):
         <= 1e-12
     ik.reset(q0)
     oracle.reset(q0)
-    for k, args in enumerate(zip(*_sine(60, hz=2.0, amp_deg=4.0, cockpit_name=cockpit_name))):
+    for k, args in enumerate(zip(*_sine(60, hz=2.0, amp_deg=4.0,
+                                        cockpit_name=cockpit_name))):
         a, b = ik.step(*args), oracle.step(*args)
         assert a.iterations == b.iterations
         assert np.max(np.abs(a.q - b.q)) <= 1e-12, k
