@@ -56,3 +56,15 @@ def test_contract_violations_are_worded_by_the_full_path():
         collective.decode(other)
     with pytest.raises(MessageContractError, match="cannot deserialize"):
         collective.decode(kinematics.encode(k)[:10])
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_marker_bytes_equal_the_message_objects(seed):
+    from arm_pipeline.markers import arm_markers, encode_arm_markers
+
+    rng = np.random.default_rng(seed)
+    args = (int(rng.integers(0, 2**31 * 10**9)), rng.normal(size=(3, 3)), rng.normal(size=(4, 3)),
+            rng.normal(size=(25, 2, 3)), rng.uniform(0.3, 1.7, 25))  # values beyond the scale
+    assert encode_arm_markers(*args) == cdr.serialize(arm_markers(*args))
+    assert encode_arm_markers(*args, low=0.0, high=1.0, namespace="x") == \
+        cdr.serialize(arm_markers(*args, low=0.0, high=1.0, namespace="x"))

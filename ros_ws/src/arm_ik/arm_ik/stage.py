@@ -17,7 +17,7 @@ from arm_model.errors import ArmModelError
 from arm_pipeline import topics
 from arm_pipeline.codecs import collective
 from arm_pipeline.codecs.kinematics import JointKinematics, encode, encode_joint_state
-from arm_pipeline.markers import arm_markers
+from arm_pipeline.markers import encode_arm_markers
 from arm_pipeline.stage import SampleStage, StageConfig
 
 from .cockpit import load_cockpit
@@ -115,7 +115,8 @@ class IKStage(SampleStage):
         wrist = origins[3] + rotations[3] @ np.array([p.forearm_length, -p.axis_offset, 0.0])
         chain = np.array([origins[1], origins[2], wrist, grip])
         ratio = self.model.muscle_lengths(q) / self.model.optimal_lengths
-        return arm_markers(stamp_ns, chain[:3], chain, self.model.muscle_points(q), ratio)
+        return encode_arm_markers(stamp_ns, chain[:3], chain, self.model.muscle_points(q),
+                                  ratio)
 
     def values(self) -> dict[str, object]:
         return {**super().values(), "max_newton_iterations": self.max_iterations,

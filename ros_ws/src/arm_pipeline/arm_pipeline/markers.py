@@ -12,6 +12,7 @@ from geometry_msgs.msg import Point
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
+from .codecs import wire
 from .stamps import stamp_from_ns
 from .topics import WORLD_FRAME
 
@@ -54,3 +55,60 @@ def arm_markers(stamp_ns: int, body_origins: np.ndarray, joint_points: np.ndarra
     joints.color = ColorRGBA(r=0.3, g=0.3, b=0.3, a=1.0)
     joints.points = _points(body_origins)
     return MarkerArray(markers=[bones, muscles, joints])
+
+
+_BONE_COLOUR = (0.9, 0.9, 0.85, 1.0)
+_JOINT_COLOUR = (0.3, 0.3, 0.3, 1.0)
+_IDENTITY_POSE = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0)
+
+
+def colours(values: np.ndarray, low: float = 0.6, high: float = 1.4) -> np.ndarray:
+    """RGBA (n, 4) of :func:`colour` for each value, as float32 like ColorRGBA."""
+    u = np.clip((np.asarray(values, dtype=float) - low) / (high - low), 0.0, 1.0)
+    rgba = np.stack([np.maximum(0.0, 2 * u - 1), 1.0 - np.abs(2 * u - 1),
+                     np.maximum(0.0, 1 - 2 * u), np.ones_like(u)], axis=-1)
+    return rgba.astype(np.float32)
+
+
+def _write_marker(w: wire.Writer, stamp_ns: int, namespace: str, ident: int, kind: int,
+                  scale, colour_rgba, points: np.ndarray, point_colours=None) -> None:
+    """One visualization_msgs/Marker, ADD, identity pose, nothing else set (the defaults)."""
+    w.header(stamp_ns, WORLD_FRAME)
+    w.string(namespace)
+    w.i32(ident)
+    w.i32(kind)
+    w.i32(Marker.ADD)
+    w.block(_IDENTITY_POSE, "<f8")  # pose: position, orientation
+    w.block(scale, "<f8")
+    w.block(colour_rgba, "<f4")
+    w.time(0)  # lifetime
+    w.u8(0)  # frame_locked
+    w.blocks(points, "<f8")
+    w.blocks(np.zeros((0, 4)) if point_colours is None else point_colours, "<f4")
+    w.string("")  # texture_resource
+    w.header(0, "")  # texture: sensor_msgs/CompressedImage
+    w.string("")
+    w.u32(0)
+    w.u32(0)  # uv_coordinates
+    w.string("")  # text
+    w.string("")  # mesh_resource
+    w.string("")  # mesh_file: filename, data
+    w.u32(0)
+    w.u8(0)  # mesh_use_embedded_materials
+
+
+def encode_arm_markers(stamp_ns: int, body_origins: np.ndarray, joint_points: np.ndarray,
+                       muscle_points: np.ndarray, muscle_values: np.ndarray, *,
+                       low: float = 0.6, high: float = 1.4, namespace: str = "arm") -> bytes:
+    """Canonical CDR of :func:`arm_markers` with the same arguments, written directly (the
+    message objects and their serialization cost about 1 ms per array; tests compare bytes)."""
+    w = wire.Writer()
+    w.u32(3)
+    _write_marker(w, stamp_ns, f"{namespace}/bones", 0, Marker.LINE_STRIP,
+                  (0.015, 0.0, 0.0), _BONE_COLOUR, joint_points)
+    _write_marker(w, stamp_ns, f"{namespace}/muscles", 1, Marker.LINE_LIST,
+                  (0.004, 0.0, 0.0), (0.0, 0.0, 0.0, 0.0), muscle_points.reshape(-1, 3),
+                  np.repeat(colours(muscle_values, low, high), 2, axis=0))
+    _write_marker(w, stamp_ns, f"{namespace}/joints", 2, Marker.SPHERE_LIST,
+                  (0.03, 0.03, 0.03), _JOINT_COLOUR, body_origins)
+    return w.bytes()

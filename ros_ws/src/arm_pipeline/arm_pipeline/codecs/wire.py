@@ -23,6 +23,7 @@ import numpy as np
 #: Encapsulation header of little-endian plain CDR.
 CDR_LE = b"\x00\x01\x00\x00"
 _U32 = struct.Struct("<I")
+_I32 = struct.Struct("<i")
 _TIME = struct.Struct("<iI")
 _ZEROS = bytes(8)
 
@@ -80,6 +81,28 @@ class Writer:
     def header(self, stamp_ns: int, frame_id: str) -> None:
         self.time(stamp_ns)
         self.string(frame_id)
+
+    def i32(self, value: int) -> None:
+        self._align(4)
+        self.buf += _I32.pack(value)
+
+    def u8(self, value: int) -> None:
+        self.buf += bytes((value,))
+
+    def block(self, values, dtype: str) -> None:
+        """Fixed-size fields of one primitive type in a row (a Point, a Pose, a ColorRGBA):
+        aligned once to the element size, no gaps between them."""
+        arr = np.ascontiguousarray(values, dtype=dtype)
+        self._align(arr.itemsize)
+        self.buf += arr.tobytes()
+
+    def blocks(self, values, dtype: str) -> None:
+        """A sequence of such fixed blocks (``values`` (n, k)): the count, then the elements."""
+        arr = np.ascontiguousarray(values, dtype=dtype)
+        self.u32(arr.shape[0])
+        if arr.shape[0]:
+            self._align(arr.itemsize)
+            self.buf += arr.tobytes()
 
     def bytes(self) -> bytes:
         return bytes(self.buf)
