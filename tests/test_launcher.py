@@ -371,6 +371,27 @@ def test_stop_escalates_sigint_sigterm_sigkill():
 
 
 @pytest.mark.ros
+def test_stop_last_nodes_are_stopped_after_the_others_exited(tmp_path):
+    """A recorder (``stop_last``) gets its SIGINT only once the publishers have exited, so
+    their last samples reach it; the others are still stopped all at once."""
+    log = tmp_path / "events.log"
+    graph = Graph([_plain("stage_a", "--linger", "0.4", "--log", str(log), "stage_a"),
+                   _plain("stage_b", "--log", str(log), "stage_b"),
+                   _plain("recorder", "--log", str(log), "recorder", stop_last=True)])
+    sink = Sink()
+    with DomainLease() as lease:
+        run = graph.start(lease.domain_id, sink=sink)
+        for name in ("stage_a", "stage_b", "recorder"):
+            sink.wait_line(name, "ready")
+        result = run.stop()
+    assert result.ok and result.exit_codes == {"stage_a": 0, "stage_b": 0, "recorder": 0}
+    events = {" ".join(line.split()[:2]): float(line.split()[2])
+              for line in log.read_text().splitlines()}
+    assert events["recorder interrupted"] > events["stage_a exits"]  # after the lingering one
+    assert events["stage_b interrupted"] < events["stage_a exits"]  # the others together
+
+
+@pytest.mark.ros
 def test_process_groups_are_swept():
     """Grandchildren die with their node: on stop, and when the node exits by itself."""
     sink = Sink()
@@ -538,7 +559,7 @@ def test_python_m_launch_exit_codes_of_a_failing_node_and_a_bad_graph(tmp_path):
     assert res.stderr == (f"python -m arm_rostools.launch: error: {path}: node 'a': unknown "
                           "key 'colour' (allowed: args, env, executable, function, module, "
                           "name, namespace, on_exit, package, parameters, remappings, rename, "
-                          "script)\n")
+                          "script, stop_last)\n")
     res = _python_m_launch("--run-node")
     assert res.returncode == 2
     assert res.stderr.startswith("usage: python -m arm_rostools.launch --run-node KIND TARGET")

@@ -5,6 +5,9 @@
 --exit-after S --code N           exit with code N after S seconds
 --child                           spawn a grandchild (same process group) that sleeps; its pid
                                   is printed as "child pid N"
+--linger S                        on SIGINT, wait S seconds before exiting
+--log FILE NAME                   append "NAME interrupted T" and "NAME exits T" to FILE
+                                  (T = time.monotonic(), one clock for every process)
 Prints "ready" then sleeps until a signal ends it.
 """
 
@@ -15,6 +18,12 @@ import sys
 import time
 
 
+def _log(args, event: str) -> None:
+    if args.log:
+        with open(args.log[0], "a") as f:
+            f.write(f"{args.log[1]} {event} {time.monotonic()!r}\n")
+
+
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--say-out")
@@ -23,6 +32,8 @@ def main() -> int:
     ap.add_argument("--exit-after", type=float)
     ap.add_argument("--code", type=int, default=0)
     ap.add_argument("--child", action="store_true")
+    ap.add_argument("--linger", type=float, default=0.0)
+    ap.add_argument("--log", nargs=2)
     args, _ = ap.parse_known_args()  # ignores --ros-args ...
     try:
         for name in filter(None, args.ignore.split(",")):
@@ -40,6 +51,9 @@ def main() -> int:
             time.sleep(0.02)
     except KeyboardInterrupt:
         print("interrupted", flush=True)
+        _log(args, "interrupted")
+        time.sleep(args.linger)
+        _log(args, "exits")
         return 0
     return args.code
 

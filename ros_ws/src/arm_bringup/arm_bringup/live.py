@@ -84,8 +84,10 @@ class RunSummary:
 def build_graphs(input_path: Path, output: Path, rate: float, settings: Mapping[str, Any],
                  pipeline: Pipeline = PIPELINE) -> tuple[Graph, Graph]:
     """(pipeline graph: recorder and stage nodes, player graph), started in that order."""
+    # stopped after the stages: their last samples (acknowledged before they exit) reach it
     recorder = NodeSpec("recorder", module="arm_rostools.record",
-                        args=[*pipeline.topics(), "-o", str(output)], rename=False)
+                        args=[*pipeline.topics(), "-o", str(output)], rename=False,
+                        stop_last=True)
     stages = [NodeSpec(entry.name, **entry.node_launch(),
                        parameters=entry.parameters_for(settings)) for entry in pipeline.entries]
     player = NodeSpec("player", module="arm_rostools.play", on_exit="ignore",

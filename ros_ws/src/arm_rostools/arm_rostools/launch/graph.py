@@ -46,6 +46,9 @@ class NodeSpec:
     env: dict[str, str | None] = dataclasses.field(default_factory=dict)
     on_exit: str = "fail"
     rename: bool = True
+    #: Stopped after the other nodes have exited (e.g. a recorder: the publishers' last
+    #: samples reach it before it closes), instead of at the same time.
+    stop_last: bool = False
 
     @property
     def kind(self) -> str:

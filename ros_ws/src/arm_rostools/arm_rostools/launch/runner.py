@@ -343,7 +343,24 @@ class GraphRun:
             self._result = result
             self._done.set()
 
+    def _stop_first_wave(self) -> set[int]:
+        """SIGINT to the nodes without ``stop_last`` and wait (up to ``sigint_timeout``) for
+        them to exit, so that the ``stop_last`` ones outlive them; the pgids signalled."""
+        first = [p for p in self._alive() if not p.spec.stop_last]
+        if not first or len(first) == len(self._alive()) or self._hurry.is_set():
+            return set()
+        for p in first:
+            _killpg(p.pgid, signal.SIGINT)
+        deadline = time.monotonic() + self.sigint_timeout
+        while any(p in self._alive() for p in first) and time.monotonic() < deadline:
+            self._reap_exited()
+            if self._hurry.is_set():
+                break
+            time.sleep(0.02)
+        return {p.pgid for p in first}
+
     def _shutdown(self, result: GraphResult) -> None:
+        interrupted = self._stop_first_wave()
         stages = [(signal.SIGINT, self.sigint_timeout), (signal.SIGTERM, self.sigterm_timeout),
                   (signal.SIGKILL, 10.0)]
         for sig, timeout in stages:
@@ -358,6 +375,8 @@ class GraphRun:
                 for p in alive:
                     result.escalated[p.spec.name] = sig.name
             for p in alive:
+                if sig == signal.SIGINT and p.pgid in interrupted:
+                    continue  # interrupted in the first wave: one SIGINT, then escalation
                 _killpg(p.pgid, sig)
             deadline = time.monotonic() + timeout
             while self._alive() and time.monotonic() < deadline:

@@ -25,7 +25,7 @@ if TYPE_CHECKING:
 ON_EXIT_POLICIES = ("fail", "shutdown", "ignore")
 EXECUTABLE_KINDS = ("module", "function", "executable", "script")
 NODE_KEYS = {"name", *EXECUTABLE_KINDS, "package", "namespace", "args", "parameters",
-             "remappings", "env", "on_exit", "rename"}
+             "remappings", "env", "on_exit", "rename", "stop_last"}
 GRAPH_KEYS = {"name", "env", "nodes"}
 
 _NAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
@@ -141,6 +141,8 @@ def validate_node(node: NodeSpec, src: str, base: Path) -> None:
                          f"got {node.on_exit!r}")
     if not isinstance(node.rename, bool):
         raise GraphError(f"{where}: 'rename' must be true or false")
+    if not isinstance(node.stop_last, bool):
+        raise GraphError(f"{where}: 'stop_last' must be true or false")
 
 
 def _check_top_level(module: str, where: str) -> None:
