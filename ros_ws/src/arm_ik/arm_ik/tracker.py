@@ -14,8 +14,9 @@ task Jacobian satisfy :math:`H_L \dot q + J^T \dot\lambda = 0`, :math:`J \dot q 
 for :math:`\ddot q_0` with the acceleration constraint, neglecting :math:`\dot H_L`). Starting from
 zero instead would put a null-space transient of tens of rad/s^2 into the first accelerations.
 
-Each sample is one call of the compiled :func:`arm_ik.kernels.tracker.step` (the whole
-three-level iteration, no Python inside); :meth:`LeverIK.track` runs many samples in one call.
+The whole three-level iteration of a sample is compiled (:func:`arm_ik.kernels.tracker.step`,
+no Python inside); :meth:`LeverIK.track` runs many samples in one call of the compiled loop
+:func:`~arm_ik.kernels.tracker.track`, and :meth:`LeverIK.step` is that call for one sample.
 Every sample carries its constraint residuals; nothing is published or returned for a sample
 that failed, and a failed sample leaves the tracker's state as it was.
 """
