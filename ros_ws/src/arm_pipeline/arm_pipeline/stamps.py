@@ -7,10 +7,15 @@ from builtin_interfaces.msg import Time
 NS_PER_S = 1_000_000_000
 
 
+def split_ns(ns: int) -> tuple[int, int]:
+    """``(sec, nanosec)`` of integer nanoseconds, as a Time or Duration holds them."""
+    return divmod(int(ns), NS_PER_S)
+
+
 def stamp_from_ns(ns: int) -> Time:
     """The header stamp of sample time ``ns`` [ns since the log's time origin]."""
-    ns = int(ns)
-    return Time(sec=ns // NS_PER_S, nanosec=ns % NS_PER_S)
+    sec, nanosec = split_ns(ns)
+    return Time(sec=sec, nanosec=nanosec)
 
 
 def ns_from_stamp(stamp: Time) -> int:

@@ -20,7 +20,7 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from ..errors import MessageContractError
 from . import wire
-from ..stamps import ns_from_stamp, stamp_from_ns
+from ..stamps import NS_PER_S, ns_from_stamp, stamp_from_ns
 from ..topics import COLLECTIVE, contract
 
 TOPIC = COLLECTIVE
@@ -94,8 +94,8 @@ def decode(data: bytes) -> CollectiveSample:
     if len(data) == _LENGTH and data[:4] == wire.CDR_LE \
             and all(data[a:a + len(span)] == span for a, span in _SPANS):
         sec, nanosec = _STAMP.unpack_from(data, 4)
-        if nanosec < 1_000_000_000:
-            return CollectiveSample(sec * 1_000_000_000 + nanosec,
+        if nanosec < NS_PER_S:
+            return CollectiveSample(sec * NS_PER_S + nanosec,
                                     *(_DOUBLE.unpack_from(data, o)[0] for o in _OFFSETS))
     return _decode_any(data)
 

@@ -20,6 +20,8 @@ from functools import lru_cache
 
 import numpy as np
 
+from ..stamps import NS_PER_S, split_ns
+
 #: Encapsulation header of little-endian plain CDR.
 CDR_LE = b"\x00\x01\x00\x00"
 _U32 = struct.Struct("<I")
@@ -32,18 +34,19 @@ class WireFormatError(ValueError):
     """The bytes are not the canonical little-endian CDR of the expected layout."""
 
 
-def _split_ns(stamp_ns: int) -> tuple[int, int]:
-    sec, nanosec = divmod(int(stamp_ns), 1_000_000_000)
-    return sec, nanosec
-
-
 class Writer:
     """Appends CDR fields to a buffer; alignment is relative to the end of the 4-byte header."""
 
     __slots__ = ("buf",)
 
-    def __init__(self) -> None:
-        self.buf = bytearray(CDR_LE)
+    def __init__(self, prefix: bytes = CDR_LE) -> None:
+        self.buf = bytearray(prefix)
+
+    @classmethod
+    def stamped(cls, stamp_ns: int, frame_id: str, names: Sequence[str]) -> "Writer":
+        """A writer past a Header and a string sequence (a message's ``names``), the part
+        after the stamp taken from a per-topic cache (:func:`_names_block`)."""
+        return cls(CDR_LE + _TIME.pack(*split_ns(stamp_ns)) + _names_block(frame_id, tuple(names)))
 
     def _align(self, n: int) -> None:
         pad = -(len(self.buf) - 4) % n
@@ -57,7 +60,7 @@ class Writer:
     def time(self, stamp_ns: int) -> None:
         """builtin_interfaces/Time (or Duration): int32 sec, uint32 nanosec."""
         self._align(4)
-        self.buf += _TIME.pack(*_split_ns(stamp_ns))
+        self.buf += _TIME.pack(*split_ns(stamp_ns))
 
     def string(self, text: str) -> None:
         data = text.encode("utf-8")
@@ -69,14 +72,6 @@ class Writer:
         self.u32(len(items))
         for item in items:
             self.string(item)
-
-    def doubles(self, values) -> None:
-        """A float64 sequence (any array-like of n numbers)."""
-        arr = np.ascontiguousarray(values, dtype="<f8")
-        self.u32(arr.shape[0])
-        if arr.shape[0]:
-            self._align(8)
-            self.buf += arr.tobytes()
 
     def header(self, stamp_ns: int, frame_id: str) -> None:
         self.time(stamp_ns)
@@ -96,8 +91,10 @@ class Writer:
         self._align(arr.itemsize)
         self.buf += arr.tobytes()
 
-    def blocks(self, values, dtype: str) -> None:
-        """A sequence of such fixed blocks (``values`` (n, k)): the count, then the elements."""
+    def sequence(self, values, dtype: str) -> None:
+        """A sequence of one primitive type (``values`` (n,), e.g. float64 ``"<f8"``) or of
+        fixed blocks of it ((n, k): Points, ColorRGBAs): the count, then the elements,
+        aligned once to the element size (not at all when there are none)."""
         arr = np.ascontiguousarray(values, dtype=dtype)
         self.u32(arr.shape[0])
         if arr.shape[0]:
@@ -142,9 +139,9 @@ class Reader:
         """A Time/Duration as integer nanoseconds."""
         self._align(4)
         sec, nanosec = _TIME.unpack(self._take(8))
-        if nanosec >= 1_000_000_000:
+        if nanosec >= NS_PER_S:
             raise WireFormatError("nanosec out of range")
-        return sec * 1_000_000_000 + nanosec
+        return sec * NS_PER_S + nanosec
 
     def string(self) -> str:
         n = self.u32()
@@ -184,38 +181,15 @@ def _names_block(frame_id: str, names: tuple[str, ...]) -> bytes:
     return bytes(w.buf[12:])
 
 
-def _doubles_block(offset: int, arrays) -> bytes:
-    """Float64 sequences written at ``offset`` bytes after the encapsulation header."""
-    out = bytearray()
-    for values in arrays:
-        arr = np.ascontiguousarray(values, dtype="<f8")
-        pad = -offset % 4
-        out += _ZEROS[:pad]
-        out += _U32.pack(arr.shape[0])
-        offset += pad + 4
-        if arr.shape[0]:
-            pad = -offset % 8
-            out += _ZEROS[:pad]
-            data = arr.tobytes()
-            out += data
-            offset += pad + len(data)
-    return bytes(out)
-
-
-def _stamped(stamp_ns: int, frame_id: str, names) -> bytes:
-    return CDR_LE + _TIME.pack(*_split_ns(stamp_ns)) + _names_block(frame_id, tuple(names))
-
-
 def joint_trajectory(stamp_ns: int, frame_id: str, names: Sequence[str], positions,
                      velocities, accelerations, effort=(), time_from_start_ns: int = 0) -> bytes:
     """trajectory_msgs/JointTrajectory with one point."""
-    head = _stamped(stamp_ns, frame_id, names)
-    pad = -(len(head) - 4) % 4
-    head += _ZEROS[:pad] + _U32.pack(1)  # one point
-    body = _doubles_block(len(head) - 4, (positions, velocities, accelerations, effort))
-    offset = len(head) + len(body) - 4
-    tail = _ZEROS[:-offset % 4] + _TIME.pack(*_split_ns(time_from_start_ns))
-    return head + body + tail
+    w = Writer.stamped(stamp_ns, frame_id, names)
+    w.u32(1)  # one point
+    for values in (positions, velocities, accelerations, effort):
+        w.sequence(values, "<f8")
+    w.time(time_from_start_ns)
+    return w.bytes()
 
 
 def read_joint_trajectory(data: bytes):
@@ -236,5 +210,7 @@ def read_joint_trajectory(data: bytes):
 def joint_state(stamp_ns: int, frame_id: str, names: Sequence[str], position, velocity=(),
                 effort=()) -> bytes:
     """sensor_msgs/JointState."""
-    head = _stamped(stamp_ns, frame_id, names)
-    return head + _doubles_block(len(head) - 4, (position, velocity, effort))
+    w = Writer.stamped(stamp_ns, frame_id, names)
+    for values in (position, velocity, effort):
+        w.sequence(values, "<f8")
+    return w.bytes()
