@@ -52,7 +52,7 @@ import numpy as np
 from arm_pipeline import topics
 from arm_pipeline.codecs import collective
 from arm_pipeline.codecs.kinematics import JointKinematics, encode, encode_joint_state
-from arm_pipeline.markers import arm_markers
+from arm_pipeline.markers import encode_arm_markers
 from arm_pipeline.stage import SampleStage, StageConfig
 
 HERE = Path(__file__).resolve().parent
@@ -104,8 +104,9 @@ class MessagingStage(SampleStage):
         out = [(topics.JOINT_STATES, encode_joint_state(stamp_ns, _NAMES, q, qd)),
                (topics.JOINT_KINEMATICS, encode(JointKinematics(stamp_ns, _NAMES, q, qd, qdd)))]
         if self._next_marker is None or stamp_ns >= self._next_marker:
-            out.append((topics.MARKERS, arm_markers(stamp_ns, _CHAIN[:3], _CHAIN, _MUSCLES,
-                                                    _RATIOS)))
+            # the same bytes as the IK stage writes (encode_arm_markers)
+            out.append((topics.MARKERS, encode_arm_markers(stamp_ns, _CHAIN[:3], _CHAIN,
+                                                           _MUSCLES, _RATIOS)))
             self._next_marker = stamp_ns + self._marker_period_ns
         return out
 

@@ -68,3 +68,17 @@ def test_marker_bytes_equal_the_message_objects(seed):
     assert encode_arm_markers(*args) == cdr.serialize(arm_markers(*args))
     assert encode_arm_markers(*args, low=0.0, high=1.0, namespace="x") == \
         cdr.serialize(arm_markers(*args, low=0.0, high=1.0, namespace="x"))
+
+
+def test_marker_colour_scale():
+    """Blue at (and below) the low end, green mid-way, red at (and above) the high end."""
+    from arm_pipeline.markers import colour, colours
+
+    rgba = colours(np.array([0.6, 0.8, 1.0, 1.4, -3.0, 9.0]))
+    assert rgba.dtype == np.float32
+    np.testing.assert_array_equal(rgba[[0, 4]], [[0, 0, 1, 1]] * 2)
+    np.testing.assert_allclose(rgba[2], [0, 1, 0, 1], atol=1e-7)  # (1.0 - 0.6) / 0.8 rounds
+    np.testing.assert_array_equal(rgba[[3, 5]], [[1, 0, 0, 1]] * 2)
+    np.testing.assert_allclose(rgba[1], [0, 0.5, 0.5, 1], atol=1e-7)
+    c = colour(1.2, 1.0, 2.0)  # the same scale for one value and another range
+    assert (c.r, c.g, c.b, c.a) == pytest.approx((0.0, 0.4, 0.6, 1.0), abs=1e-7)

@@ -18,9 +18,18 @@ from .topics import WORLD_FRAME
 
 
 def colour(value: float, low: float = 0.6, high: float = 1.4) -> ColorRGBA:
-    """Blue (``value`` <= low) through green (mid-way) to red (>= high)."""
-    u = float(np.clip((value - low) / (high - low), 0.0, 1.0))
-    return ColorRGBA(r=max(0.0, 2 * u - 1), g=1.0 - abs(2 * u - 1), b=max(0.0, 1 - 2 * u), a=1.0)
+    """Blue (``value`` <= low) through green (mid-way) to red (>= high); see :func:`colours`."""
+    r, g, b, a = (float(c) for c in colours(np.array([value]), low, high)[0])
+    return ColorRGBA(r=r, g=g, b=b, a=a)
+
+
+def colours(values: np.ndarray, low: float = 0.6, high: float = 1.4) -> np.ndarray:
+    """RGBA (n, 4), float32 as ColorRGBA holds it: blue (value <= low) through green
+    (mid-way) to red (>= high)."""
+    u = np.clip((np.asarray(values, dtype=float) - low) / (high - low), 0.0, 1.0)
+    rgba = np.stack([np.maximum(0.0, 2 * u - 1), 1.0 - np.abs(2 * u - 1),
+                     np.maximum(0.0, 1 - 2 * u), np.ones_like(u)], axis=-1)
+    return rgba.astype(np.float32)
 
 
 def _points(xyz: np.ndarray) -> list[Point]:
@@ -62,14 +71,6 @@ _JOINT_COLOUR = (0.3, 0.3, 0.3, 1.0)
 _IDENTITY_POSE = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0)
 
 
-def colours(values: np.ndarray, low: float = 0.6, high: float = 1.4) -> np.ndarray:
-    """RGBA (n, 4) of :func:`colour` for each value, as float32 like ColorRGBA."""
-    u = np.clip((np.asarray(values, dtype=float) - low) / (high - low), 0.0, 1.0)
-    rgba = np.stack([np.maximum(0.0, 2 * u - 1), 1.0 - np.abs(2 * u - 1),
-                     np.maximum(0.0, 1 - 2 * u), np.ones_like(u)], axis=-1)
-    return rgba.astype(np.float32)
-
-
 def _write_marker(w: wire.Writer, stamp_ns: int, namespace: str, ident: int, kind: int,
                   scale, colour_rgba, points: np.ndarray, point_colours=None) -> None:
     """One visualization_msgs/Marker, ADD, identity pose, nothing else set (the defaults)."""
@@ -83,8 +84,8 @@ def _write_marker(w: wire.Writer, stamp_ns: int, namespace: str, ident: int, kin
     w.block(colour_rgba, "<f4")
     w.time(0)  # lifetime
     w.u8(0)  # frame_locked
-    w.blocks(points, "<f8")
-    w.blocks(np.zeros((0, 4)) if point_colours is None else point_colours, "<f4")
+    w.sequence(points, "<f8")
+    w.sequence(np.zeros((0, 4)) if point_colours is None else point_colours, "<f4")
     w.string("")  # texture_resource
     w.header(0, "")  # texture: sensor_msgs/CompressedImage
     w.string("")
