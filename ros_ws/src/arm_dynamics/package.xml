@@ -4,12 +4,16 @@
   <name>arm_dynamics</name>
   <version>0.1.0</version>
   <description>Inverse dynamics and muscle activation of the pilot's arm (thesis 3.4-3.5), and the
-    thesis' validation studies (3.6): ROS-free numpy cores plus thin node adapters.</description>
+    thesis' validation studies (3.6): ROS-free compiled cores plus the stage and its node.</description>
   <maintainer email="maintainers@pilot-arm-impedance.invalid">Pilot arm impedance maintainers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>arm_model</exec_depend>
+  <exec_depend>arm_pipeline</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <!-- daqp (the QP solver) has no rosdep key: pip-installed, pinned in requirements.txt -->
 
   <test_depend>python3-pytest</test_depend>
 

@@ -12,6 +12,7 @@ setup(
     ],
     install_requires=["setuptools"],
     zip_safe=False,
+    entry_points={"console_scripts": ["dynamics_node = arm_dynamics.node:main"]},
     maintainer="Pilot arm impedance maintainers",
     maintainer_email="maintainers@pilot-arm-impedance.invalid",
     description="Inverse dynamics, muscle activation and validation studies of the pilot's arm.",

@@ -1,9 +1,9 @@
 """``python -m arm_bringup.compile``: compile every numba kernel once, into the kernel cache.
 
 ``make setup`` runs it, so that no user-facing command pays the compile (about 40 s of
-LLVM on a fresh machine; a cached load afterwards takes well under a second). The model's and
-the IK's kernels compile in two processes at once (they are independent until the IK links the
-model's). Cache folders of older kernel sources are removed. Exit 1 if a compile fails.
+LLVM on a fresh machine; a cached load afterwards takes well under a second). The model's,
+the IK's and the dynamics' kernels compile in parallel processes (each links the model's it
+calls). Cache folders of older kernel sources are removed. Exit 1 if a compile fails.
 """
 
 from __future__ import annotations
@@ -15,7 +15,8 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 
 #: (package, module with warm_up()) for every package with kernels, upstream first.
-WARM_UPS = (("arm_model", "arm_model.warmup"), ("arm_ik", "arm_ik.warmup"))
+WARM_UPS = (("arm_model", "arm_model.warmup"), ("arm_ik", "arm_ik.warmup"),
+            ("arm_dynamics", "arm_dynamics.warmup"))
 
 
 def _warm(module: str) -> float:
@@ -25,10 +26,11 @@ def _warm(module: str) -> float:
 
 
 def _kernel_sets():
+    from arm_dynamics.kernels.jit import kernel as dynamics_kernels
     from arm_ik.kernels.jit import kernel as ik_kernels
     from arm_model.kernels.jit import kernel as model_kernels
 
-    return (model_kernels, ik_kernels)
+    return (model_kernels, ik_kernels, dynamics_kernels)
 
 
 def missing() -> list[str]:

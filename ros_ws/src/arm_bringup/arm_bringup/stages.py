@@ -137,14 +137,27 @@ class Pipeline:
 
 
 PIPELINE = Pipeline((
-    StageEntry("arm_ik.stage:IKStage", node={"module": "arm_ik.node"}),
+    # the IK's markers are off: the dynamics stage publishes them coloured by activation
+    StageEntry("arm_ik.stage:IKStage", node={"module": "arm_ik.node"},
+               parameters={"markers": False}),
+    StageEntry("arm_dynamics.stage:DynamicsStage", node={"module": "arm_dynamics.node"}),
 ))
 
 
 def settings(preset: str = "collective_pilot", cockpit: str = "collective",
              **extra: Any) -> dict[str, Any]:
-    """The run settings the CLI passes to every stage that has them."""
-    return {"preset": preset, "cockpit": cockpit, **extra}
+    """The run settings the CLI passes to every stage that has them: the preset, the cockpit
+    and the cockpit's seat (the arm's side and the trunk's recline, which the stages after the
+    IK need to place the arm as the IK does)."""
+    import math
+
+    from arm_ik.cockpit import load_cockpit
+
+    seat = load_cockpit(cockpit)
+    r = seat.trunk_rotation  # Ry(-pitch)
+    pitch = -math.degrees(math.atan2(r[0, 2], r[0, 0]))
+    return {"preset": preset, "cockpit": cockpit, "side": seat.side,
+            "trunk_pitch_deg": round(pitch, 12), **extra}
 
 
 __all__ = ["PIPELINE", "Pipeline", "PipelineDescriptionError", "StageEntry", "settings"]

@@ -42,6 +42,8 @@ class IKConfig(StageConfig):
             mismatch is an error, not a silently mirrored pilot.
         cockpit: Cockpit name or YAML path.
         w_q, w_qd, w_qdd: IK weights (thesis eqs. 3.14, 3.22, 3.27).
+        markers: Publish ``/arm/muscles/markers`` coloured by l/L0 (the pipeline turns this
+            off: there the dynamics stage publishes them coloured by activation).
         marker_rate: Marker output rate [Hz of sample time] (0: every sample).
     """
 
@@ -51,6 +53,7 @@ class IKConfig(StageConfig):
     w_q: float = _DEFAULT_WEIGHTS.w_q
     w_qd: float = _DEFAULT_WEIGHTS.w_qd
     w_qdd: float = _DEFAULT_WEIGHTS.w_qdd
+    markers: bool = True
     marker_rate: float = 30.0
 
 
@@ -102,21 +105,17 @@ class IKStage(SampleStage):
         out = [(topics.JOINT_STATES, encode_joint_state(stamp_ns, self.names, s.q, s.qd)),
                (topics.JOINT_KINEMATICS,
                 encode(JointKinematics(stamp_ns, self.names, s.q, s.qd, s.qdd)))]
-        if self._next_marker is None or stamp_ns >= self._next_marker:
+        if self.config.markers and (self._next_marker is None
+                                    or stamp_ns >= self._next_marker):
             out.append((topics.MARKERS, self.markers(stamp_ns, s.q)))
             self._next_marker = stamp_ns + self._marker_period_ns
         return out
 
     def markers(self, stamp_ns: int, q: np.ndarray):
         """Bones, joints and muscle lines coloured by l/L0 at joint angles ``q`` [rad]."""
-        origins, rotations = self.model.body_poses(q)
-        grip, _ = self.model.hand_pose(q)
-        p = self.model.params
-        wrist = origins[3] + rotations[3] @ np.array([p.forearm_length, -p.axis_offset, 0.0])
-        chain = np.array([origins[1], origins[2], wrist, grip])
+        joints, chain = self.model.skeleton(q)
         ratio = self.model.muscle_lengths(q) / self.model.optimal_lengths
-        return encode_arm_markers(stamp_ns, chain[:3], chain, self.model.muscle_points(q),
-                                  ratio)
+        return encode_arm_markers(stamp_ns, joints, chain, self.model.muscle_points(q), ratio)
 
     def values(self) -> dict[str, object]:
         return {**super().values(), "max_newton_iterations": self.max_iterations,

@@ -210,6 +210,16 @@ class ArmModel:
         f = self.frames(q)
         return f.origin @ self._s.T, self._s @ f.rotation @ self._s
 
+    def skeleton(self, q: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Joint centres (3, 3) [m] (shoulder, elbow, wrist) and the bone chain (4, 3) [m]
+        (shoulder, elbow, wrist, grip), world frame: what a visualiser draws."""
+        origins, rotations = self.body_poses(q)
+        grip, _ = self.hand_pose(q)
+        p = self.params
+        wrist = origins[3] + rotations[3] @ np.array([p.forearm_length, -p.axis_offset, 0.0])
+        chain = np.array([origins[1], origins[2], wrist, grip])
+        return chain[:3], chain
+
     def hand_pose(self, q: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Grip point position [m] (3,) and hand frame orientation (3, 3), world frame.
         (N, 7): positions (N, 3) and orientations (N, 3, 3)."""
@@ -357,6 +367,13 @@ class ArmModel:
     def potential_energy(self, q: ArrayLike) -> float:
         """Gravitational potential energy [J] (zero at the world origin)."""
         return float(kdyn.potential_energy(self.data, self.frames(q), self._gravity_r))
+
+    def inertial_field(self, base_acceleration: ArrayLike | None = None
+                       ) -> NDArray[np.float64]:
+        """The inertial field g - a_base [m/s^2] (3,) in the frame of :attr:`data` (the
+        internal right-arm world), for a world-frame cockpit acceleration [m/s^2] (3,) or
+        none: what the compiled dynamics kernels take as ``field``."""
+        return self._field(base_acceleration)
 
     def _field(self, base_acceleration) -> NDArray[np.float64]:
         """The inertial field g - a_base [m/s^2] in the internal frame, (3,)."""

@@ -62,6 +62,20 @@ def config_from_parameters(config_type: type, values: Mapping[str, Any]):
         kind = type(default)
         if kind is float and isinstance(value, int) and not isinstance(value, bool):
             value = float(value)
+        if kind is tuple and not isinstance(value, (str, bytes, bool)) \
+                and hasattr(value, "__len__"):
+            # a ROS array parameter arrives as a list or an array.array; an array field must
+            # keep its length and its element type
+            items = list(value)
+            element = type(default[0]) if default else float
+            if element is float:
+                items = [float(v) if isinstance(v, int) and not isinstance(v, bool) else v
+                         for v in items]
+            if len(items) != len(default) or not all(
+                    isinstance(v, element) and not isinstance(v, bool) for v in items):
+                raise StageConfigError(f"parameter '{name}': {value!r} is not {len(default)} "
+                                       f"{element.__name__} values")
+            value = tuple(items)
         if not isinstance(value, kind) or (kind is not bool and isinstance(value, bool)):
             raise StageConfigError(f"parameter '{name}': {value!r} is not a {kind.__name__}")
         kwargs[name] = value

@@ -16,6 +16,9 @@ CLOCK = "/clock"
 COLLECTIVE = "/inceptor/collective"
 JOINT_STATES = "/arm/joint_states"
 JOINT_KINEMATICS = "/arm/joint_kinematics"
+JOINT_TORQUES = "/arm/joint_torques"
+MUSCLE_ACTIVATIONS = "/arm/muscle_activations"
+RESERVE_TORQUES = "/arm/reserve_torques"
 MARKERS = "/arm/muscles/markers"
 DIAGNOSTICS = "/diagnostics"
 
@@ -33,6 +36,9 @@ CONTRACTS: dict[str, TopicContract] = {c.name: c for c in (
     TopicContract(COLLECTIVE, "trajectory_msgs/msg/JointTrajectory", True),
     TopicContract(JOINT_STATES, "sensor_msgs/msg/JointState", True),
     TopicContract(JOINT_KINEMATICS, "trajectory_msgs/msg/JointTrajectory", True),
+    TopicContract(JOINT_TORQUES, "sensor_msgs/msg/JointState", True),
+    TopicContract(MUSCLE_ACTIVATIONS, "sensor_msgs/msg/JointState", True),
+    TopicContract(RESERVE_TORQUES, "sensor_msgs/msg/JointState", True),
     TopicContract(MARKERS, "visualization_msgs/msg/MarkerArray", False),
     TopicContract(DIAGNOSTICS, "diagnostic_msgs/msg/DiagnosticArray", False),
 )}
