@@ -1,4 +1,5 @@
-"""The live graph (player -> IK -> recorder, separate processes) against the batch path."""
+"""The live graph (player -> IK -> dynamics -> recorder, separate processes) against the batch
+path."""
 
 from __future__ import annotations
 
@@ -14,8 +15,9 @@ from trajectory_msgs.msg import JointTrajectory
 from arm_rostools.bags import BagReader, verify
 from arm_bringup.batch import process
 from arm_bringup.live import run
+from arm_bringup.stages import PIPELINE
 
-from conftest import bag_payloads, short_log, unreachable_cockpit
+from conftest import SAMPLE, bag_payloads, short_log, unreachable_cockpit
 
 pytestmark = pytest.mark.ros
 
@@ -44,7 +46,9 @@ def test_live_graph_records_every_sample_and_equals_the_batch_path(batch, tmp_pa
     summary = run(log, tmp_path / "live", rate=rate)
     assert not summary.problems, summary.text()
     assert summary.per_sample == ["/inceptor/collective", "/arm/joint_states",
-                                  "/arm/joint_kinematics"]
+                                  "/arm/joint_kinematics", "/arm/joint_torques",
+                                  "/arm/muscle_activations", "/arm/reserve_torques"]
+    assert summary.per_sample == PIPELINE.per_sample_topics()
     for topic in summary.per_sample:
         assert summary.counts[topic] == summary.input_samples == len(expected)
     got = _kinematics(summary.output)
@@ -56,6 +60,18 @@ def test_live_graph_records_every_sample_and_equals_the_batch_path(batch, tmp_pa
                                                                       summary.per_sample)
     assert verify(summary.output).ok
     _decodes_in_rosbags(summary.output)
+
+
+@pytest.mark.slow
+def test_live_and_batch_are_equal_bit_for_bit_on_the_full_sample(tmp_path):
+    """Every per-sample message of every stage (kinematics, torques, activations, reserves) of
+    the whole shipped sample, live (unthrottled) against ``arm process``."""
+    batch_bag = process(SAMPLE, tmp_path / "batch").output
+    summary = run(SAMPLE, tmp_path / "live", rate=1000.0)
+    assert not summary.problems, summary.text()
+    assert summary.input_samples == 60001
+    assert bag_payloads(summary.output, summary.per_sample) == bag_payloads(
+        batch_bag, summary.per_sample)
 
 
 def test_a_dead_stage_fails_the_run_and_names_it(tmp_path):

@@ -35,12 +35,15 @@ def extended(monkeypatch):
 
 
 def test_the_description_derives_topics_checks_and_errors(extended):
-    assert extended.stage_names == ["arm_ik", "passthrough"]
+    assert extended.stage_names == ["arm_ik", "arm_dynamics", "passthrough"]
     assert extended.topics() == ["/inceptor/collective", "/arm/joint_states",
                                  "/arm/joint_kinematics", "/arm/muscles/markers",
-                                 "/diagnostics", PASSTHROUGH]
+                                 "/diagnostics", "/arm/joint_torques", "/arm/muscle_activations",
+                                 "/arm/reserve_torques", PASSTHROUGH]
     assert extended.per_sample_topics() == ["/inceptor/collective", "/arm/joint_states",
-                                            "/arm/joint_kinematics", PASSTHROUGH]
+                                            "/arm/joint_kinematics", "/arm/joint_torques",
+                                            "/arm/muscle_activations", "/arm/reserve_torques",
+                                            PASSTHROUGH]
     assert extended.type_name(PASSTHROUGH) == "trajectory_msgs/msg/JointTrajectory"
     assert PIPELINE.topics() == extended.topics()[:-1]  # the default is untouched
 
@@ -48,15 +51,19 @@ def test_the_description_derives_topics_checks_and_errors(extended):
 def test_a_stage_whose_input_nobody_produces_is_refused(extended):
     with pytest.raises(PipelineDescriptionError, match="reads /arm/joint_kinematics, which "
                                                        "no earlier stage produces"):
-        Pipeline((extended.entries[1],))
+        Pipeline((extended.entries[-1],))
     with pytest.raises(PipelineDescriptionError, match="not unique"):
         PIPELINE.extended(PIPELINE.entries[0])
 
 
 def test_settings_reach_only_the_stages_that_have_them(extended):
-    ik, passthrough = extended.entries
-    settings = {"preset": "ectomorph", "cockpit": "collective"}
-    assert ik.parameters_for(settings) == settings
+    ik, dynamics, passthrough = extended.entries
+    settings = {"preset": "ectomorph", "cockpit": "collective", "trunk_pitch_deg": 10.0}
+    # the IK's fixed parameter (markers off) stays; a setting a stage lacks is not passed
+    assert ik.parameters_for(settings) == {"markers": False, "preset": "ectomorph",
+                                           "cockpit": "collective"}
+    assert dynamics.parameters_for(settings) == {"preset": "ectomorph",
+                                                 "trunk_pitch_deg": 10.0}
     assert passthrough.parameters_for(settings) == {}
     assert ik.build(settings).config.preset == "ectomorph"
 
@@ -69,7 +76,7 @@ def test_an_added_stage_runs_in_the_batch_and_the_live_path(extended, tmp_path):
     assert n == 991 and batch.counts[PASSTHROUGH] == n
     b = bag_payloads(batch.output, extended.per_sample_topics())
     assert b[PASSTHROUGH] == b["/arm/joint_kinematics"]  # passed through unchanged
-    assert [s.name for s in batch.stages] == ["arm_ik", "passthrough"]
+    assert [s.name for s in batch.stages] == ["arm_ik", "arm_dynamics", "passthrough"]
     assert dataclasses.astuple(batch.stage("passthrough").stats) == (n, n, 0)
 
     live = run(log, tmp_path / "live", rate=1000.0, pipeline=extended)

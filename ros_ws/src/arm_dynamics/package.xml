@@ -10,7 +10,6 @@
 
   <exec_depend>arm_model</exec_depend>
   <exec_depend>arm_pipeline</exec_depend>
-  <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <!-- daqp (the QP solver) has no rosdep key: pip-installed, pinned in requirements.txt -->

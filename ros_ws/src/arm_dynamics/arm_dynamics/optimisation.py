@@ -2,28 +2,38 @@ r"""Static optimisation: joint torques shared among the 25 muscles (thesis eqs. 
 
 For one sample (q, q̇, q̈) the inverse dynamics gives the torque the muscles must produce,
 :math:`c = M \ddot q + h + g`, and the muscle model splits the muscles' torque into
-:math:`c_0 + B_a a` (:mod:`arm_dynamics.kernels.split`). The activations solve the QP
+:math:`c_0 + B_a a` (:mod:`arm_dynamics.kernels.split`). The activations solve thesis eq. 3.58,
+
+.. math::
+
+    \min_a\ \tfrac12 a^T W a \quad \text{s.t.} \quad B_a a = c - c_0, \quad 0 \le a \le 1.
+
+**Reserve actuators.** Where no activation in [0, 1] produces c, the torque the muscles cannot
+produce goes to per-joint reserves r [N m], as in OpenSim's static optimisation: a reserve is
+an ideal torque :math:`r = r_0 u` whose control costs :math:`u^2`, so the sample solves
 
 .. math::
 
     \min_{a, r}\ \tfrac12 a^T W a + \tfrac12 \sum_j (r_j / r_0)^2
     \quad \text{s.t.} \quad B_a a + r = c - c_0, \quad 0 \le a \le 1,
 
-thesis eq. 3.58 with per-joint **reserve actuators** r [N m] (OpenSim's static optimisation:
-a reserve is an ideal torque :math:`r = r_0 u` whose control costs :math:`u^2`; :math:`r_0` is
-its "optimal torque"). With a small :math:`r_0` (default 1e-5 N m) a reserve costs as much as
-a fully active muscle for every 10 µN m it supplies, so reserves carry only what the muscles
-cannot produce: where the muscles can, the reserve is :math:`r_0^2 \mu` (μ the constraint's
-multiplier), about 1e-11 N m on the collective sample — the muscle torques equal the required
-torques to that. The reserves, the QP's status and iterations and the torque residual of every
-sample are returned, never hidden.
+with the reserves' "optimal torque" :math:`r_0` = 1e-3 N m by default: a reserve costs as much
+as a fully active muscle for every millinewton-metre it supplies, so the muscles give all they
+can first (the reserves are the box-constrained least-squares deficit to 1e-12 relative).
+Unlike OpenSim, the reserves are not in the QP when the muscles suffice: each sample first
+solves the QP without them, so a producible torque is produced by the muscles *exactly*
+(reserves zero, torque residual at rounding level), rather than with a penalty-sized reserve
+(:math:`r_0^2 \mu`, μ the multiplier: about 4e-7 N m at r0 = 1e-3). The reserve QP runs only
+on the samples where daqp reports the first one infeasible. (A single QP with a much smaller
+r0 would do both, but at r0 = 1e-5 daqp's dual iterations lose the infeasible cases.)
 
-The QP is solved by daqp (a dual active-set solver) through one persistent workspace
-(:class:`daqp.Model`): the Hessian ``diag(W, 1/r0^2)`` is factorised once, each sample updates
-only the constraint rows and their bounds, and the previous sample's active set is the warm
-start (usually one iteration). Should daqp fail, the sample gets the *reserve solution*
-(a = 0, every torque beyond the passive one from the reserves), flagged by its status, and the
-workspace is set up afresh for the next sample.
+The QPs are solved by daqp (a dual active-set solver) through persistent workspaces
+(:class:`daqp.Model`): the Hessian is factorised once, each sample updates only the
+constraint rows and their bounds, and the previous sample's active set is the warm start
+(usually one iteration). The reserves, the QP's exit flag and iterations and the torque
+residual of every sample are returned, never hidden. Should daqp fail on both, the sample
+gets the *reserve solution* (a = 0, every torque beyond the passive one from the reserves),
+flagged by its status, and the workspaces are set up afresh for the next sample.
 """
 
 from __future__ import annotations
@@ -46,11 +56,12 @@ _EQUALITY = 5  # daqp's sense flag of an equality constraint
 _INFINITY = 1e30  # daqp's "no bound"
 
 #: Status of a sample's solution (:attr:`ActivationSolution.status`).
-SOLVED, RESERVE_FALLBACK = 0, 1
-STATUS_NAMES = {SOLVED: "solved", RESERVE_FALLBACK: "reserve solution (QP failed)"}
+SOLVED, RESERVES, RESERVE_FALLBACK = 0, 1, 2
+STATUS_NAMES = {SOLVED: "solved by the muscles", RESERVES: "solved with reserves",
+                RESERVE_FALLBACK: "reserve solution (QP failed)"}
 
 #: Default reserve "optimal torque" r0 [N m] (see the module docstring).
-RESERVE_OPTIMAL_TORQUE = 1e-5
+RESERVE_OPTIMAL_TORQUE = 1e-3
 #: daqp's primal feasibility tolerance: bounds and equality rows hold to this.
 PRIMAL_TOLERANCE = 1e-9
 
@@ -78,9 +89,12 @@ class ActivationSolution:
         reserve: Reserve torques r [N m] (7,): c = muscle_torque + reserve.
         residual: max |c - muscle_torque - reserve| [N m].
         cost: ½ aᵀ W a + ½ Σ (r/r0)².
-        iterations: daqp iterations (0 for the reserve solution).
-        exitflag: daqp's exit flag (1: optimal; negative: failed).
-        status: :data:`SOLVED` or :data:`RESERVE_FALLBACK`.
+        iterations: daqp iterations, of both QPs when the reserves were needed (0 for the
+            reserve solution).
+        exitflag: daqp's exit flag of the QP that gave the solution (1: optimal; negative:
+            failed, for the reserve solution).
+        status: :data:`SOLVED` (the muscles alone), :data:`RESERVES` (reserves needed) or
+            :data:`RESERVE_FALLBACK`.
     """
 
     torque: NDArray[np.float64]
@@ -142,43 +156,53 @@ class StaticOptimisation:
         self.reserve_optimal_torque = r0
         self._data = model.data
         self._field = np.ascontiguousarray(model.inertial_field(), dtype=float)
-        self._hessian = np.diag(np.r_[w, np.full(JOINTS, 1.0 / r0**2)])
-        self._cost = np.zeros(_N)
-        self._rows = np.zeros((JOINTS, _N))
-        self._rows[:, MUSCLES:] = np.eye(JOINTS)
-        self._bounds = np.zeros((2, _N + JOINTS))
+        # the QP without reserves: B_a a = c - c0 (filled by the split kernel)
+        self._rows = np.zeros((JOINTS, MUSCLES))
+        self._bounds = np.zeros((2, MUSCLES + JOINTS))
         self._bounds[0, :MUSCLES], self._bounds[1, :MUSCLES] = 1.0, 0.0
-        self._bounds[0, MUSCLES:_N], self._bounds[1, MUSCLES:_N] = _INFINITY, -_INFINITY
-        self._sense = np.zeros(_N + JOINTS, dtype=np.int32)
-        self._sense[_N:] = _EQUALITY
+        # the QP with reserves: [B_a | I] (a, r) = c - c0, r free
+        self._reserve_rows = np.zeros((JOINTS, _N))
+        self._reserve_rows[:, MUSCLES:] = np.eye(JOINTS)
+        self._reserve_bounds = np.zeros((2, _N + JOINTS))
+        self._reserve_bounds[0, :MUSCLES], self._reserve_bounds[1, :MUSCLES] = 1.0, 0.0
+        self._reserve_bounds[0, MUSCLES:_N] = _INFINITY
+        self._reserve_bounds[1, MUSCLES:_N] = -_INFINITY
+        self._problems = {
+            "muscles": (np.diag(w), np.zeros(MUSCLES),
+                        np.r_[np.zeros(MUSCLES), np.full(JOINTS, _EQUALITY)].astype(np.int32)),
+            "reserves": (np.diag(np.r_[w, np.full(JOINTS, 1.0 / r0**2)]), np.zeros(_N),
+                         np.r_[np.zeros(_N), np.full(JOINTS, _EQUALITY)].astype(np.int32)),
+        }
         self._active, self._passive = np.zeros(MUSCLES), np.zeros(MUSCLES)
         self._parts = np.zeros((2, JOINTS))
-        self._qp: daqp.Model | None = None
+        self._no_reserve = np.zeros(JOINTS)
+        self._qp: dict[str, daqp.Model] = {}
 
-    # -- the workspace -----------------------------------------------------------------------
+    # -- the workspaces ----------------------------------------------------------------------
     def reset(self) -> None:
-        """Forget the warm start: the next sample sets the QP up from scratch."""
-        self._qp = None
+        """Forget the warm start: the next sample sets the QPs up from scratch."""
+        self._qp.clear()
 
-    def _solve_qp(self) -> tuple[NDArray[np.float64], float, int, int]:
-        if self._qp is None:
-            self._qp = daqp.Model()
-            self._qp.settings = {"primal_tol": PRIMAL_TOLERANCE}
-            flag, _ = self._qp.setup(self._hessian, self._cost, self._rows, self._bounds[0],
-                                     self._bounds[1], self._sense)
-            if flag < 0:
-                self._qp = None
-                return np.zeros(_N), np.nan, 0, int(flag)
+    def _solve_qp(self, which: str, rows, bounds) -> tuple[NDArray[np.float64], int, int]:
+        """(x, iterations, exitflag) of QP ``which`` with these rows and bounds."""
+        model = self._qp.get(which)
+        if model is None:
+            hessian, cost, sense = self._problems[which]
+            model = daqp.Model()
+            model.settings = {"primal_tol": PRIMAL_TOLERANCE}
+            flag, _ = model.setup(hessian, cost, rows, bounds[0], bounds[1], sense)
         else:
-            flag = self._qp.update(A=self._rows, bupper=self._bounds[0],
-                                   blower=self._bounds[1])
-            if flag < 0:
-                self._qp = None
-                return np.zeros(_N), np.nan, 0, int(flag)
-        x, cost, flag, info = self._qp.solve()
+            flag = model.update(A=rows, bupper=bounds[0], blower=bounds[1])
+        if flag < 0:
+            self._qp.pop(which, None)
+            return np.zeros(0), 0, int(flag)
+        x, _, flag, info = model.solve()
         if flag < 0 or not np.all(np.isfinite(x)):
-            self._qp = None  # a failed working set is no warm start
-        return x, cost, int(info["iterations"]), int(flag)
+            # a failed (or infeasible) working set is no warm start for the next sample
+            self._qp.pop(which, None)
+        else:
+            self._qp[which] = model
+        return x, int(info["iterations"]), int(flag)
 
     # -- one sample --------------------------------------------------------------------------
     def _split(self, q, qd, qdd, field) -> None:
@@ -228,17 +252,27 @@ class StaticOptimisation:
         return self._parts[1]
 
     def _solve_into(self, activation, force, reserve, muscle_torque) -> SolveInfo:
-        """Solve the QP of the last split and write its solution."""
-        x, cost, iterations, flag = self._solve_qp()
+        """Solve the QPs of the last split and write the solution."""
+        x, iterations, flag = self._solve_qp("muscles", self._rows, self._bounds)
         status = SOLVED
-        if flag < 0 or not np.all(np.isfinite(x)):
-            x = np.zeros(_N)
-            x[MUSCLES:] = self._bounds[0, _N:]
-            cost = 0.5 * float(np.sum((x[MUSCLES:] / self.reserve_optimal_torque) ** 2))
-            iterations, status = 0, RESERVE_FALLBACK
-        residual = _k.finish(self._rows, self._active, self._passive, self._parts, x,
-                             activation, force, reserve, muscle_torque)
-        return SolveInfo(float(residual), float(cost), iterations, flag, status)
+        if flag >= 0 and np.all(np.isfinite(x)):
+            a, r = x, self._no_reserve
+        else:
+            self._reserve_rows[:, :MUSCLES] = self._rows
+            self._reserve_bounds[:, _N:] = self._bounds[:, MUSCLES:]
+            x, more, flag = self._solve_qp("reserves", self._reserve_rows,
+                                           self._reserve_bounds)
+            iterations += more
+            if flag >= 0 and np.all(np.isfinite(x)):
+                a, r, status = x[:MUSCLES], x[MUSCLES:], RESERVES
+            else:
+                a, r = np.zeros(MUSCLES), self._bounds[0, MUSCLES:].copy()
+                iterations, status = 0, RESERVE_FALLBACK
+        residual, cost = _k.finish(self._rows, self._active, self._passive, self._parts,
+                                   np.ascontiguousarray(a), np.ascontiguousarray(r),
+                                   self.weights, self.reserve_optimal_torque, activation,
+                                   force, reserve, muscle_torque)
+        return SolveInfo(residual, cost, iterations, flag, status)
 
     # -- many samples ------------------------------------------------------------------------
     def solve_many(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike,
@@ -289,5 +323,5 @@ def _rows(value: ArrayLike, name: str) -> NDArray[np.float64]:
     return arr
 
 
-__all__ = ["ActivationSolution", "ActivationTrajectory", "RESERVE_FALLBACK",
+__all__ = ["ActivationSolution", "ActivationTrajectory", "RESERVES", "RESERVE_FALLBACK",
            "RESERVE_OPTIMAL_TORQUE", "SOLVED", "STATUS_NAMES", "SolveInfo", "StaticOptimisation"]

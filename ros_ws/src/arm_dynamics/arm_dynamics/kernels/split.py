@@ -11,10 +11,10 @@ The muscles' joint torque is :math:`c_m = -L^T F` with :math:`L = \partial l/\pa
 and the torque the muscles must produce is the inverse dynamics
 :math:`c = M \ddot q + h + g` (gravity, or the inertial field with a base acceleration).
 
-The QP (solved by daqp; see :mod:`arm_dynamics.optimisation`) has the variables
-:math:`x = (a, r)`: 25 activations in [0, 1] and 7 free reserve torques [N m], and the 7
-equality rows :math:`B_a a + r = c - c_0`, i.e. the constraint matrix ``[B_a | I]`` (7, 32).
-Units: torques [N m], forces [N], activations dimensionless.
+The QP (solved by daqp; see :mod:`arm_dynamics.optimisation`) has the 25 activations in
+[0, 1] as variables and the 7 equality rows :math:`B_a a = c - c_0`; :func:`split` writes
+:math:`B_a` and those bounds in daqp's layout. Units: torques [N m], forces [N], activations
+dimensionless.
 """
 
 from __future__ import annotations
@@ -41,10 +41,9 @@ def split(arm, q, qd, qdd, field, rows, bounds, active, passive, parts):
         arm: The placed arm (:class:`arm_model.kernels.ArmData`).
         q, qd, qdd: Joint angles [rad], rates [rad/s], accelerations [rad/s^2], each (7,).
         field: Inertial field g - a_base [m/s^2] in the arm's internal frame (3,).
-        rows: Out: the constraint matrix ``[B_a | I]`` (7, 32); only its first 25 columns are
-            written (the identity of the reserves is the caller's, set once).
-        bounds: Out: upper and lower bounds of the QP (2, 39); columns 32-38, the equality
-            rows, are set to c - c_0 [N m]; the simple bounds are the caller's.
+        rows: Out: B_a [N m] (7, 25).
+        bounds: Out: upper and lower bounds of the QP (2, 32); columns 25-31, the equality
+            rows, are set to c - c_0 [N m]; the simple bounds (columns 0-24) are the caller's.
         active: Out: F_0 f_1 f_2, the force at full activation minus the passive force [N]
             (25,).
         passive: Out: F_0 f_3 [N] (25,).
@@ -56,9 +55,10 @@ def split(arm, q, qd, qdd, field, rows, bounds, active, passive, parts):
     """
     worst = 0.0
     for j in range(JOINTS):
-        worst = max(worst, abs(q[j]), abs(qd[j]), abs(qdd[j]))
-    if not np.isfinite(worst):
-        return np.nan
+        for value in (q[j], qd[j], qdd[j]):
+            if not np.isfinite(value):  # (max() would skip a NaN)
+                return np.nan
+            worst = max(worst, abs(value))
     frames = forward(arm, q)
     tau, _, _, _ = inverse_dynamics(arm, frames, qd, qdd, field)
     lengths, jac = muscle_jacobian(arm, frames)
@@ -75,8 +75,8 @@ def split(arm, q, qd, qdd, field, rows, bounds, active, passive, parts):
             c0 -= jac[i, j] * pas[i]
         parts[0, j] = tau[j]
         parts[1, j] = c0
-        bounds[0, MUSCLES + JOINTS + j] = tau[j] - c0
-        bounds[1, MUSCLES + JOINTS + j] = tau[j] - c0
+        bounds[0, MUSCLES + j] = tau[j] - c0
+        bounds[1, MUSCLES + j] = tau[j] - c0
     for i in range(MUSCLES):
         active[i] = act[i]
         passive[i] = pas[i]
@@ -84,24 +84,33 @@ def split(arm, q, qd, qdd, field, rows, bounds, active, passive, parts):
 
 
 @kernel
-def finish(rows, active, passive, parts, x, activation, force, reserve, muscle_torque):
-    r"""Forces, torques and the torque residual of a QP solution ``x = (a, r)`` (32,).
+def finish(rows, active, passive, parts, a, r, weights, r0, activation, force, reserve,
+           muscle_torque):
+    r"""Forces, torques, cost and torque residual of a solution: activations ``a`` (25,) and
+    reserve torques ``r`` [N m] (7,), with the weights W (25,) and the reserves' r0 [N m].
 
-    Writes the activations a (25,), forces :math:`F = F_0 f_1 f_2 a + F_0 f_3` [N] (25,), the
-    reserve torques r [N m] (7,) and the muscle torques :math:`c_0 + B_a a` [N m] (7,).
+    Writes the activations (25,), forces :math:`F = F_0 f_1 f_2 a + F_0 f_3` [N] (25,), the
+    reserve torques [N m] (7,) and the muscle torques :math:`c_0 + B_a a` [N m] (7,).
 
     Returns:
-        The torque residual :math:`\max_j |c_j - (c_{m,j} + r_j)|` [N m].
+        (the torque residual :math:`\max_j |c_j - (c_{m,j} + r_j)|` [N m], the cost
+        :math:`\tfrac12 a^T W a + \tfrac12 \sum_j (r_j/r_0)^2`).
     """
+    cost = 0.0
     for i in range(MUSCLES):
-        activation[i] = x[i]
-        force[i] = active[i] * x[i] + passive[i]
+        # the solver holds its bounds to rounding (a few 1e-15): published activations are in
+        # [0, 1] exactly, and the residual below is that of the published values
+        ai = min(max(a[i], 0.0), 1.0)
+        activation[i] = ai
+        force[i] = active[i] * ai + passive[i]
+        cost += 0.5 * weights[i] * ai * ai
     residual = 0.0
     for j in range(JOINTS):
         torque = parts[1, j]
         for i in range(MUSCLES):
-            torque += rows[j, i] * x[i]
+            torque += rows[j, i] * activation[i]
         muscle_torque[j] = torque
-        reserve[j] = x[MUSCLES + j]
-        residual = max(residual, abs(parts[0, j] - torque - reserve[j]))
-    return residual
+        reserve[j] = r[j]
+        cost += 0.5 * (r[j] / r0) ** 2
+        residual = max(residual, abs(parts[0, j] - torque - r[j]))
+    return residual, cost

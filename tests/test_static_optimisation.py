@@ -1,0 +1,199 @@
+"""Inverse dynamics and static optimisation (arm_dynamics.optimisation; thesis 3.4-3.5).
+
+References are independent of the code under test: the model's own inverse dynamics and
+energies (tests/test_dynamics.py checks those against Lagrange's equations), scipy's SLSQP and
+bounded least squares on the same QP data assembled here with numpy from the model's public
+API, and the KKT conditions of the QP checked from first principles.
+
+Frames: every 100th sample of the IK trajectory recorded on the full shipped sample
+(tests/data/ik_reference), i.e. real collective postures, rates and accelerations.
+"""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.optimize import lsq_linear, minimize
+
+from arm_dynamics.errors import DynamicsInputError, OptimisationSettingsError
+from arm_dynamics.optimisation import (RESERVE_FALLBACK, RESERVES, SOLVED, StaticOptimisation)
+from arm_ik.cockpit import load_cockpit
+from arm_model import ArmModel
+
+REFERENCE = Path(__file__).parent / "data" / "ik_reference" / "collective_pilot_sample.npz"
+
+
+@pytest.fixture(scope="module")
+def model():
+    return load_cockpit("collective").place(ArmModel.preset("collective_pilot", "left"))
+
+
+@pytest.fixture(scope="module")
+def frames():
+    d = np.load(REFERENCE)
+    return d["q"][::2], d["qd"][::2], d["qdd"][::2]
+
+
+def qp_data(model, q, qd, qdd):
+    """B_a (7, 25) and c - c0 (7,) from the public API: c0 + B_a a = -L^T F(a)."""
+    c = model.inverse_dynamics(q, qd, qdd)
+    state = model.muscle_state(q, qd, np.zeros(25))
+    jac = model.muscle_length_jacobian(q)
+    return -jac.T * state.active, c + jac.T @ state.passive
+
+
+def slsqp(b, d, w):
+    res = minimize(lambda a: 0.5 * a @ (w * a), np.full(25, 0.1), jac=lambda a: w * a,
+                   bounds=[(0.0, 1.0)] * 25, method="SLSQP",
+                   constraints=[{"type": "eq", "fun": lambda a: b @ a - d, "jac": lambda a: b}],
+                   options={"ftol": 1e-12, "maxiter": 1000})
+    assert res.success, res.message
+    return res.x
+
+
+# -- torques -----------------------------------------------------------------------------------
+def test_a_static_posture_needs_exactly_the_gravity_torques(model, frames):
+    so = StaticOptimisation(model)
+    for q in frames[0][::20]:
+        s = so.solve(q, np.zeros(7), np.zeros(7))
+        np.testing.assert_array_equal(s.torque, model.gravity_torque(q))
+
+
+def test_torques_are_the_inverse_dynamics_of_the_sample(model, frames):
+    so = StaticOptimisation(model)
+    out = so.solve_many(*frames)
+    np.testing.assert_allclose(out.torque, model.inverse_dynamics(*frames), rtol=0, atol=1e-12)
+
+
+def test_torques_satisfy_the_energy_balance_on_random_trajectories(model):
+    # d/dt (T + V) = c . qd along any trajectory (gravity the only field, no other force);
+    # T and V are computed body by body, independently of M, h and g. 4th-order stencil.
+    rng = np.random.default_rng(7)
+    dt = 5e-4
+    so = StaticOptimisation(model)
+    for _ in range(3):
+        amp, freq, phase = rng.uniform(0.1, 0.6, 7), rng.uniform(0.5, 3.0, 7), rng.uniform(0, 6, 7)
+        centre = np.radians([-30.0, 80.0, -20.0, -40.0, 60.0, 5.0, -10.0])
+
+        def q_of(t):
+            return centre + amp * np.sin(2 * np.pi * freq * t + phase)
+
+        def qd_of(t):
+            return amp * 2 * np.pi * freq * np.cos(2 * np.pi * freq * t + phase)
+
+        def qdd_of(t):
+            return -amp * (2 * np.pi * freq) ** 2 * np.sin(2 * np.pi * freq * t + phase)
+
+        def energy(t):
+            return model.kinetic_energy(q_of(t), qd_of(t)) + model.potential_energy(q_of(t))
+
+        for t in rng.uniform(0.0, 2.0, 4):
+            power = so.solve(q_of(t), qd_of(t), qdd_of(t)).torque @ qd_of(t)
+            de = (energy(t - 2 * dt) - 8 * energy(t - dt) + 8 * energy(t + dt)
+                  - energy(t + 2 * dt)) / (12 * dt)
+            assert abs(de - power) < 1e-7 * max(1.0, abs(power)), (de, power)
+
+
+# -- the QP --------------------------------------------------------------------------------------
+def test_optimum_equals_slsqp_and_satisfies_the_kkt_conditions(model, frames):
+    so = StaticOptimisation(model)
+    w = so.weights
+    for q, qd, qdd in list(zip(*frames))[::60]:
+        s = so.solve(q, qd, qdd)
+        assert s.status == SOLVED and s.exitflag == 1
+        b, d = qp_data(model, q, qd, qdd)
+        ref = slsqp(b, d, w)
+        assert abs(s.cost - 0.5 * ref @ (w * ref)) < 1e-6
+        np.testing.assert_allclose(s.activation, ref, rtol=0, atol=1e-5)
+        # KKT: W a + B^T mu - nu_lo + nu_up = 0 with nu >= 0 on the active bounds only
+        a = s.activation
+        free = (a > 1e-9) & (a < 1 - 1e-9)
+        mu = np.linalg.lstsq(b[:, free].T, -(w * a)[free], rcond=None)[0]
+        grad = w * a + b.T @ mu
+        np.testing.assert_allclose(grad[free], 0.0, atol=1e-9)
+        assert np.all(grad[a <= 1e-9] >= -1e-9)  # at a = 0: the lower multiplier is >= 0
+        assert np.all(grad[a >= 1 - 1e-9] <= 1e-9)
+        assert np.all((a >= 0) & (a <= 1))
+        np.testing.assert_allclose(b @ a, d, atol=1e-9)
+
+
+def test_without_reserves_needed_the_muscles_produce_the_torque_to_1e_8(model, frames):
+    out = StaticOptimisation(model).solve_many(*frames)
+    assert np.all(out.status == SOLVED)
+    np.testing.assert_array_equal(out.reserve, 0.0)
+    assert np.abs(out.muscle_torque - out.torque).max() < 1e-8
+    assert out.residual.max() < 1e-8
+    # and the forces are the muscle law's at those activations, the torques -L^T F
+    q, qd, _ = frames
+    for k in range(0, len(q), 97):
+        np.testing.assert_allclose(out.force[k], model.muscle_forces(q[k], qd[k],
+                                                                     out.activation[k]),
+                                   rtol=1e-13, atol=1e-9)
+        np.testing.assert_allclose(model.muscle_torques(q[k], qd[k], out.activation[k]),
+                                   out.muscle_torque[k], atol=1e-10)
+
+
+def test_warm_start_changes_nothing_but_the_iterations(model, frames):
+    q, qd, qdd = (f[:40] for f in frames)
+    warm = StaticOptimisation(model).solve_many(q, qd, qdd)
+    cold = StaticOptimisation(model)
+    for k in range(len(q)):
+        cold.reset()
+        s = cold.solve(q[k], qd[k], qdd[k])
+        np.testing.assert_allclose(warm.activation[k], s.activation, atol=1e-10)
+    assert warm.iterations[1:].mean() < 3  # consecutive frames share their active set
+
+
+def test_a_torque_the_muscles_cannot_produce_engages_the_reserves(model, frames):
+    q, qd, qdd = (f[0] for f in frames)
+    qdd = qdd + np.array([0.0, 300.0, 0.0, 500.0, 0.0, 0.0, 0.0])  # far beyond the muscles
+    s = StaticOptimisation(model).solve(q, qd, qdd)
+    assert s.status == RESERVES and s.exitflag == 1
+    b, d = qp_data(model, q, qd, qdd)
+    deficit = lsq_linear(b, d, bounds=(0.0, 1.0), method="bvls", tol=1e-14)
+    # the reserves are the smallest deficit the muscles leave (box-constrained least squares)
+    assert abs(np.linalg.norm(s.reserve) - np.linalg.norm(b @ deficit.x - d)) \
+        < 1e-9 * np.linalg.norm(d)
+    assert np.linalg.norm(s.reserve) > 10.0
+    assert s.residual < 1e-9  # torque = muscles + reserves
+    assert np.all((s.activation >= 0) & (s.activation <= 1))
+    assert np.any(s.activation == 1.0)  # some muscles saturated
+
+
+def test_a_qp_failure_gives_the_reserve_solution(model, frames, monkeypatch):
+    so = StaticOptimisation(model)
+    q, qd, qdd = (f[3] for f in frames)
+    monkeypatch.setattr(so, "_solve_qp", lambda *args: (np.zeros(0), 0, -4))
+    s = so.solve(q, qd, qdd)
+    assert s.status == RESERVE_FALLBACK and s.exitflag == -4
+    np.testing.assert_array_equal(s.activation, 0.0)
+    np.testing.assert_allclose(s.reserve, s.torque - s.passive_torque, atol=1e-12)
+    assert s.residual < 1e-12
+
+
+def test_weights_shift_the_load(model, frames):
+    q, qd, qdd = (f[5] for f in frames)
+    plain = StaticOptimisation(model).solve(q, qd, qdd)
+    top = int(np.argmax(plain.activation))
+    w = np.ones(25)
+    w[top] = 10.0
+    weighted = StaticOptimisation(model, w).solve(q, qd, qdd)
+    assert weighted.activation[top] < 0.8 * plain.activation[top]
+    np.testing.assert_allclose(weighted.muscle_torque, weighted.torque, atol=1e-8)
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"weights": np.ones(24)}, "25 positive"), ({"weights": -1.0}, "25 positive"),
+    ({"reserve_optimal_torque": 0.0}, "positive")])
+def test_bad_settings_are_refused(model, kwargs, message):
+    with pytest.raises(OptimisationSettingsError, match=message):
+        StaticOptimisation(model, **kwargs)
+
+
+def test_bad_kinematics_are_refused(model):
+    so = StaticOptimisation(model)
+    q = np.zeros(7)
+    with pytest.raises(DynamicsInputError, match="not finite"):
+        so.solve(q, np.r_[np.nan, np.zeros(6)], q)
+    with pytest.raises(DynamicsInputError, match="shape"):
+        so.solve(np.zeros(6), q, q)
