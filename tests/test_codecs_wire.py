@@ -82,3 +82,31 @@ def test_marker_colour_scale():
     np.testing.assert_allclose(rgba[1], [0, 0.5, 0.5, 1], atol=1e-7)
     c = colour(1.2, 1.0, 2.0)  # the same scale for one value and another range
     assert (c.r, c.g, c.b, c.a) == pytest.approx((0.0, 0.4, 0.6, 1.0), abs=1e-7)
+
+
+@pytest.mark.parametrize("stamp", [0, 1_500_000_001, 59_999_000_000])
+def test_kinematics_fixed_layout_reads_what_the_full_reader_reads(stamp):
+    names = tuple(f"joint_{i}" for i in range(7))
+    rng = np.random.default_rng(stamp % 97)
+    k = kinematics.JointKinematics(stamp, names, *rng.normal(size=(3, 7)))
+    data = kinematics.encode(k)
+    fast = kinematics.decode(data, names)
+    full = kinematics.decode(data)
+    assert fast.stamp_ns == full.stamp_ns == stamp and fast.names == full.names
+    for a, b in ((fast.q, full.q), (fast.qd, full.qd), (fast.qdd, full.qdd)):
+        np.testing.assert_array_equal(a, b)
+        assert a.flags.writeable and a.flags.c_contiguous
+    layout = wire.TrajectoryLayout(kinematics.WORLD_FRAME, names)
+    assert layout.read(data) is not None
+    # anything but exactly that layout is left to the general path
+    other = kinematics.encode(kinematics.JointKinematics(stamp, names[:6] + ("elbow",),
+                                                         k.q, k.qd, k.qdd))
+    assert layout.read(other) is None
+    assert kinematics.decode(other, names).names[-1] == "elbow"  # general path, not refused
+    assert layout.read(data[:-1]) is None
+    effort = wire.joint_trajectory(stamp, kinematics.WORLD_FRAME, names, k.q, k.qd, k.qdd,
+                                   effort=k.q)
+    assert layout.read(effort) is None
+    late = wire.joint_trajectory(stamp, kinematics.WORLD_FRAME, names, k.q, k.qd, k.qdd,
+                                 time_from_start_ns=5)
+    assert layout.read(late) is None

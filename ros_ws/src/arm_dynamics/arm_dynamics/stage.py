@@ -99,7 +99,7 @@ class DynamicsStage(SampleStage):
         self.optimisation.reset()
 
     def decode(self, data: bytes) -> tuple[int, kinematics.JointKinematics]:
-        k = kinematics.decode(data)
+        k = kinematics.decode(data, self.joints)
         if k.names != self.joints:
             raise MessageContractError(
                 f"{topics.JOINT_KINEMATICS}: joint names {list(k.names)} are not the arm's "

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from rclpy.serialization import deserialize_message
@@ -85,8 +86,20 @@ def encode(k: JointKinematics) -> bytes:
     return wire.joint_trajectory(k.stamp_ns, WORLD_FRAME, k.names, k.q, k.qd, k.qdd)
 
 
-def decode(data: bytes) -> JointKinematics:
-    """The joint kinematics in CDR bytes of a ``/arm/joint_kinematics`` message."""
+@lru_cache(maxsize=8)
+def _layout(names: tuple[str, ...]) -> wire.TrajectoryLayout:
+    return wire.TrajectoryLayout(WORLD_FRAME, names)
+
+
+def decode(data: bytes, names: tuple[str, ...] | None = None) -> JointKinematics:
+    """The joint kinematics in CDR bytes of a ``/arm/joint_kinematics`` message.
+
+    ``names``: the joint names the caller expects, if it knows them; a message with exactly
+    those names (as every message of one run has) is then read at fixed offsets."""
+    if names is not None:
+        fast = _layout(tuple(names)).read(data)
+        if fast is not None:
+            return JointKinematics(fast[0], tuple(names), *fast[1:])
     try:
         stamp_ns, _, names, q, qd, qdd, _, _ = wire.read_joint_trajectory(data)
     except wire.WireFormatError:

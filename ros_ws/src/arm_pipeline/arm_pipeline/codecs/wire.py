@@ -207,6 +207,49 @@ def read_joint_trajectory(data: bytes):
     return stamp_ns, frame_id, names, positions, velocities, accelerations, effort, start
 
 
+class TrajectoryLayout:
+    """The canonical one-point JointTrajectory of known ``frame_id`` and ``names`` with
+    positions, velocities and accelerations of one value per name, no effort and a zero
+    ``time_from_start``: every byte but the stamp and the values is fixed, so a message is
+    read by comparing those bytes and slicing the values (about 3 us instead of 40).
+
+    :meth:`read` returns None for anything else; the caller then takes the general path.
+    """
+
+    def __init__(self, frame_id: str, names: Sequence[str]) -> None:
+        n = len(names)
+        w = Writer.stamped(0, frame_id, names)
+        w.u32(1)
+        self.offsets = []
+        for _ in range(3):
+            w.u32(n)
+            w._align(8)
+            self.offsets.append(len(w.buf))
+            w.buf += bytes(8 * n)
+        w.u32(0)  # effort
+        w.time(0)  # time_from_start
+        template = w.bytes()
+        self.n, self.size = n, len(template)
+        edges = [12, *[e for o in self.offsets for e in (o, o + 8 * n)], len(template)]
+        self._fixed = [(a, b, template[a:b]) for a, b in zip(edges[::2], edges[1::2])]
+        self._prefix = template[:4]
+
+    def read(self, data: bytes) -> tuple[int, np.ndarray, np.ndarray, np.ndarray] | None:
+        """(stamp_ns, positions, velocities, accelerations) of ``data``, or None if it does
+        not have this layout."""
+        if len(data) != self.size or data[:4] != self._prefix:
+            return None
+        for a, b, fixed in self._fixed:
+            if data[a:b] != fixed:
+                return None
+        sec, nanosec = _TIME.unpack_from(data, 4)
+        if nanosec >= NS_PER_S:
+            return None
+        n = self.n
+        q, qd, qdd = (np.frombuffer(data, "<f8", n, o).astype(np.float64) for o in self.offsets)
+        return sec * NS_PER_S + nanosec, q, qd, qdd
+
+
 def joint_state(stamp_ns: int, frame_id: str, names: Sequence[str], position, velocity=(),
                 effort=()) -> bytes:
     """sensor_msgs/JointState."""
