@@ -54,6 +54,9 @@ THESIS_MUSCLES = {
     25: (202, 59.5, (115, -21, -5), (3, -18, 23), "ulna", "hand"),            # abductor poll. l.
 }
 BODY = {"trunk": 0, "humerus": 1, "ulna": 2, "radius": 3, "hand": 4}
+# Tables 5-6 measure from each bone's proximal condyle (thesis 2.2), which Table 4 puts at
+# y = +16 mm (ulna) and y = -16 mm (radius, hand) of the body frames (geometry.yaml).
+CONDYLE_Y_MM = {"trunk": 0, "humerus": 0, "ulna": 16, "radius": -16, "hand": -16}
 
 
 def test_shipped_presets():
@@ -86,8 +89,10 @@ def test_thesis_reference_muscle_table():
         i = number - 1
         assert arm.optimal_lengths[i] == pytest.approx(l0 * 1e-3, rel=1e-12), number
         assert arm.peak_forces[i] == pytest.approx(f0, rel=1e-12), number
-        np.testing.assert_allclose(p.p1[i], np.array(p1) * 1e-3, rtol=1e-12, atol=1e-15)
-        np.testing.assert_allclose(p.p2[i], np.array(p2) * 1e-3, rtol=1e-12, atol=1e-15)
+        at1 = np.array(p1) + [0, CONDYLE_Y_MM[origin], 0]
+        at2 = np.array(p2) + [0, CONDYLE_Y_MM[insertion], 0]
+        np.testing.assert_allclose(p.p1[i], at1 * 1e-3, rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(p.p2[i], at2 * 1e-3, rtol=1e-12, atol=1e-15)
         assert p.muscle_origin[i] == BODY[origin] and p.muscle_insertion[i] == BODY[insertion]
     assert arm.muscle_names[0] == "coracobrachialis"
     assert arm.muscle_names[23] == "supinator"
@@ -184,10 +189,21 @@ def test_deltoids_near_optimal_length_with_arm_hanging(name):
     assert np.all((x[idx] >= 0.98) & (x[idx] <= 1.02)), x[idx]
 
 
-def test_anconeus_and_supinator_short(ref_arm):
+def test_forearm_muscles_at_reference_posture_from_the_condyle_reading(ref_arm):
+    # SPEC 4's anchor "anconeus and supinator short (l/L0 < 0.4)" holds for Tables 5-6 read in
+    # the Table 4 frames (0.336, 0.365); read from the proximal condyles (thesis 2.2,
+    # docs/decisions.md) they sit on the ascending limb and the pronator quadratus nearer its
+    # plateau. Lengths by hand at q = 0 (humerus to x = 300 mm, ulna/radius frames at the
+    # elbow), table points + condyle offsets, / L0 of Tables 5-6 [mm]:
+    #   anconeus   (300, -5, -12) -> (300 - 14, 7 + 16, -11):           |(-14, 28, 1)|  / 55
+    #   supinator  (300 + 13, 17 + 16, -8) -> (300 + 28, 13 - 16, -24): |(15, -36, -16)| / 61
+    #   pron. quad (300 + 200, 7 + 16, 14) -> (300 + 236, 27 - 16, 23): |(36, -12, 9)|  / 33
     x = ref_arm.muscle_lengths(np.zeros(7)) / ref_arm.optimal_lengths
-    idx = _index(ref_arm, "anconeus", "supinator")
-    assert np.all(x[idx] < 0.4), x[idx]
+    idx = _index(ref_arm, "anconeus", "supinator", "pronator_quadratus")
+    expected = [np.sqrt(14**2 + 28**2 + 1) / 55, np.sqrt(15**2 + 36**2 + 16**2) / 61,
+                np.sqrt(36**2 + 12**2 + 9**2) / 33]
+    np.testing.assert_allclose(x[idx], expected, rtol=1e-12)
+    assert np.all((x > 0.55) & (x < 1.2)), x  # every muscle on its force-length curve
 
 
 def test_elbow_moment_arm_signs(ref_arm):

@@ -5,6 +5,13 @@ body weight and stature"), made exact here:
 
 * Segment scale factors :math:`s_h = L_{hum}/0.300`, :math:`s_f = L_{forearm}/0.250`,
   :math:`s_{hand} = L_{hand}/0.100` (reference lengths of thesis Table 4).
+* Muscle attachment points (thesis Tables 5-6) are measured from each bone's proximal condyle
+  (thesis 2.2: "each bone's reference system is situated in the center of its proximal
+  condyle"), i.e. from the ulna's (0, +d, 0), the radius' (0, -d, 0) and the hand's (0, -d, 0)
+  of the Table 4 frames (d = 16 mm); :func:`build_parameters` adds those offsets before scaling,
+  so every point is then in its body's Table 4 frame (``geometry.yaml`` ``muscle_points_from``;
+  ``body_frame`` keeps the table coordinates as they are). Humerus and trunk frames sit at their
+  proximal condyle either way. The reading and its numbers are in ``docs/decisions.md``.
 * Every point given in a body frame (centres of mass, muscle attachments) is scaled by that
   body's factor; trunk points (muscle origins on the fixed shoulder frame) scale with the
   humerus. The hand is the exception across its width: its x coordinates scale with
@@ -87,6 +94,17 @@ def reference_posture_points(body: np.ndarray, points: np.ndarray, humerus_lengt
     return out
 
 
+def condyle_offsets(geometry: Geometry) -> np.ndarray:
+    """Position of each body's proximal condyle in its Table 4 frame [m], shape (5, 3), body
+    order trunk, humerus, ulna, radius, hand: where Tables 5-6 measure attachments from
+    (all zero for ``muscle_points_from: body_frame``)."""
+    out = np.zeros((len(BODY_INDEX), 3))
+    if geometry.muscle_points_from == "proximal_condyle":
+        d = geometry.forearm_axis_offset
+        out[ULNA, 1], out[RADIUS, 1], out[HAND, 1] = d, -d, -d
+    return out
+
+
 def build_parameters(preset: Preset, geometry: Geometry, muscles: MuscleData,
                      joints: JointData) -> ArmParameters:
     """Scale the thesis geometry and muscle table to ``preset`` (rule in the module docstring)."""
@@ -100,12 +118,16 @@ def build_parameters(preset: Preset, geometry: Geometry, muscles: MuscleData,
 
     origin = np.array([BODY_INDEX[b] for b in muscles.origin])
     insertion = np.array([BODY_INDEX[b] for b in muscles.insertion])
-    p1 = muscles.p1 * body_scale[origin]
-    p2 = muscles.p2 * body_scale[insertion]
+    # Tables 5-6 -> Table 4 body frames (reference lengths), then scaled with the body.
+    condyle = condyle_offsets(geometry)
+    ref_p1 = muscles.p1 + condyle[origin]
+    ref_p2 = muscles.p2 + condyle[insertion]
+    p1 = ref_p1 * body_scale[origin]
+    p2 = ref_p2 * body_scale[insertion]
 
     ref_l = np.linalg.norm(
-        reference_posture_points(insertion, muscles.p2, ref["humerus"], ref["forearm"])
-        - reference_posture_points(origin, muscles.p1, ref["humerus"], ref["forearm"]), axis=1)
+        reference_posture_points(insertion, ref_p2, ref["humerus"], ref["forearm"])
+        - reference_posture_points(origin, ref_p1, ref["humerus"], ref["forearm"]), axis=1)
     new_l = np.linalg.norm(
         reference_posture_points(insertion, p2, seg["humerus"].length, seg["radius"].length)
         - reference_posture_points(origin, p1, seg["humerus"].length, seg["radius"].length), axis=1)

@@ -22,6 +22,8 @@ KGMM2 = 1e-6  #: kg m^2 per kg mm^2
 
 SEGMENTS = ("humerus", "radius", "ulna", "hand")
 BODIES = ("trunk", "humerus", "ulna", "radius", "hand")
+#: Readings of the origin of thesis Tables 5-6's attachment coordinates (geometry.yaml).
+MUSCLE_POINT_ORIGINS = ("proximal_condyle", "body_frame")
 
 
 def data_path(name: str) -> Path:
@@ -119,6 +121,10 @@ class Geometry:
 
     reference_lengths: dict[str, float]  # humerus, forearm, hand
     forearm_axis_offset: float
+    #: Where thesis Tables 5-6 measure muscle attachment points from: "proximal_condyle" (the
+    #: bone's proximal condyle centre, thesis 2.2; ulna (0, +d, 0), radius and hand (0, -d, 0)
+    #: in the Table 4 frames) or "body_frame" (the Table 4 frame origins themselves).
+    muscle_points_from: str
     centre_of_mass: dict[str, np.ndarray]  # segment -> (3,)
     grip_point: np.ndarray  # (3,) in the hand frame
 
@@ -141,13 +147,14 @@ class MuscleData:
 
 @dataclass(frozen=True)
 class JointData:
-    """Joint names and ranges of motion [rad], shape (7, 2)."""
+    """Joint names and ranges of motion [rad], shape (7, 2), each range with its source."""
 
     names: tuple[str, ...]
     descriptions: tuple[str, ...]
     axes: tuple[str, ...]
     positive: tuple[str, ...]
     ranges: np.ndarray
+    range_sources: tuple[str, ...]
 
 
 def load_presets(path: str | Path | None = None) -> dict[str, Preset]:
@@ -197,6 +204,7 @@ def load_geometry(path: str | Path | None = None) -> Geometry:
         reference_lengths={k: f.number(ref, k, "reference_lengths_mm", positive=True) * MM
                            for k in ("humerus", "forearm", "hand")},
         forearm_axis_offset=f.number(doc, "forearm_axis_offset_mm", "", positive=True) * MM,
+        muscle_points_from=f.text(doc, "muscle_points_from", "", MUSCLE_POINT_ORIGINS),
         centre_of_mass={k: f.vector(com, k, "centre_of_mass_mm", 3) * MM for k in SEGMENTS},
         grip_point=f.vector(doc, "grip_point_mm", "", 3) * MM,
     )
@@ -244,7 +252,7 @@ def load_joints(path: str | Path | None = None) -> JointData:
     items = f.get(doc, "joints", "")
     if not isinstance(items, list) or len(items) != 7:
         raise ModelDataError(str(path), "joints", "expected a list of the 7 joints")
-    names, descriptions, axes, positive, ranges = [], [], [], [], []
+    names, descriptions, axes, positive, ranges, sources = [], [], [], [], [], []
     for i, node in enumerate(items):
         where = f"joints[{i}]"
         names.append(f.text(node, "name", where))
@@ -255,5 +263,7 @@ def load_joints(path: str | Path | None = None) -> JointData:
         if not lo < hi:
             raise ModelDataError(str(path), f"{where}.range_deg", "lower limit must be below upper")
         ranges.append(np.radians([lo, hi]))
+        sources.append(f.text(node, "range_source", where))
     return JointData(names=tuple(names), descriptions=tuple(descriptions), axes=tuple(axes),
-                     positive=tuple(positive), ranges=np.array(ranges))
+                     positive=tuple(positive), ranges=np.array(ranges),
+                     range_sources=tuple(sources))

@@ -1,8 +1,10 @@
 # The 25 muscle bundles of the thesis, Tables 5 and 6, in the thesis numbering and order.
 # L0: optimal length [mm]; F0: peak isometric force [N] (both from Holzbaur et al. 2005, the
 # thesis' ref. [21]); pennation [deg] is informational (the model disregards it, thesis 2.3.4).
-# P1 [mm] is in the frame of the origin body, P2 [mm] in the frame of the insertion body
-# (right arm, reference lengths of geometry.yaml). "trunk" is the fixed shoulder frame.
+# P1 [mm] is on the origin body, P2 [mm] on the insertion body, as the tables print them: measured
+# from the body's proximal condyle (geometry.yaml, muscle_points_from: the loader adds the
+# condyle's Table 4 position, ulna (0, +16, 0), radius and hand (0, -16, 0)); right arm,
+# reference lengths of geometry.yaml. "trunk" is the fixed shoulder frame.
 # Where the thesis prints a spread ("2.4 +- 6", "< 15") the central value is kept in
 # pennation_deg and the printed text in pennation_note.
 source: "Thesis Table 5 (muscles 1-14) and Table 6 (muscles 15-25)"
