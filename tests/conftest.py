@@ -23,8 +23,9 @@ def unreachable_cockpit(tmp_path: Path) -> Path:
     """The collective cockpit with its pivot moved 44 cm forward: the grip is out of reach."""
     far = tmp_path / "far.yaml"
     text = COCKPIT_YAML.read_text()
-    assert "pivot_m: [-0.038, 0.109, -0.587]" in text
-    far.write_text(text.replace("pivot_m: [-0.038, 0.109, -0.587]", "pivot_m: [0.4, 0.109, -0.587]"))
+    assert "pivot_m: [-0.035, -0.059, -0.592]" in text
+    far.write_text(text.replace("pivot_m: [-0.035, -0.059, -0.592]",
+                                "pivot_m: [0.4, -0.059, -0.592]"))
     return far
 
 

@@ -214,11 +214,15 @@ def test_cockpit_twist_and_acceleration_are_derivatives_of_the_pose():
     d2 = (pos(th + 1e-4) - 2 * pos(th) + pos(th - 1e-4)) / 1e-8
     d1 = (pos(th + h) - pos(th - h)) / (2 * h)
     assert np.allclose(cockpit.grip_acceleration(th, rate, acc)[:3], d2 * rate**2 + d1 * acc, atol=1e-6)
-    # Hand axes of the collective: y along the handle, z medial (-y for the left arm).
+    # Hand axes of the collective: y along the handle, z toward the medial plane (-y for the
+    # left arm) rolled 13 deg upward about the handle (collective.yaml).
     r = cockpit.grip_pose(cockpit.reference_angle).rotation
     lever = cockpit.grip_pose(cockpit.reference_angle).position - cockpit.pivot
-    assert np.allclose(r[:, 1], lever / np.linalg.norm(lever))
-    assert np.allclose(r[:, 2], [0.0, -1.0, 0.0])
+    u, medial = lever / np.linalg.norm(lever), np.array([0.0, -1.0, 0.0])
+    assert np.allclose(r[:, 1], u)
+    roll = np.radians(13.0)
+    assert np.allclose(r[:, 2], np.cos(roll) * medial + np.sin(roll) * np.cross(medial, u),
+                       atol=1e-5)  # the YAML prints cos and sin to 5 digits
 
 
 # ------------------------------------------------------------------ the IK stage (node core)

@@ -1,6 +1,9 @@
-"""The compiled IK (arm_ik.kernels) against the tests' numpy oracle and against the trajectory
-today's numpy code produced on the shipped sample (tests/data/ik_reference, recorded before the
-compiled core replaced it).
+"""The compiled IK (arm_ik.kernels) against the tests' numpy oracle and against the recorded
+trajectory of the shipped sample (tests/data/ik_reference: first recorded from the numpy code
+before the compiled core replaced it; re-recorded by tests/data/ik_reference/record.py when
+issue 9 point 5 changed the model data and the cockpit, after the oracle reproduced the
+compiled run on all 60,001 samples to 4e-15 rad in q, 3e-12 rad/s in qd, 2e-9 rad/s^2 in qdd,
+with the same Newton iterations).
 
 Tolerances. q must agree to 1e-9 rad. The velocity and acceleration levels take their
 null-space references from backward differences, (q_k - q_{k-1})/h and (qd_k - qd_{k-1})/h,
@@ -91,7 +94,7 @@ def test_track_stops_at_a_lever_jump_with_the_samples_before_it_kept():
 
 def test_full_shipped_sample_equals_todays_trajectory():
     """All 60,001 samples of the shipped log through the compiled tracker; compared with the
-    recorded numpy trajectory at every 50th sample (and the last)."""
+    recorded trajectory at every 50th sample (and the last)."""
     from arm_bringup.inputs import read_collective
 
     ref = np.load(REFERENCE)

@@ -12,21 +12,27 @@ shoulder_m: [0.0, 0.0, 0.0]
 # Seat-back recline: the trunk frame is pitched back by this angle (R_trunk = Ry(-10 deg)).
 trunk_pitch_deg: 10.0
 # Pivot position relative to the shoulder. Not in the thesis: chosen (SPEC 9) so that the
-# collective_pilot preset at 50 % holds the grip with the upper arm nearly alongside the
-# reclined trunk (shoulder_extension 88 deg) and the elbow slightly flexed (elbow_extension
-# -30 deg); the other joints of that design posture follow from the grip orientation (solved
-# with the ergonomic springs: external rotation -34.5, adduction -21.3, pronation 49.6, ulnar
-# deviation 21.5, extension 2.8 deg). Pivot = design grip point - lever, rounded to the mm.
-# Less elbow flexion puts the grip near full reach, where the lever's downward motion
-# straightens the elbow (a kinematic singularity). The lever is reachable by this pilot from
-# about 11 deg (-19 % of travel) upward; lower settings need trunk motion, not modelled.
-# `arm model posture --cockpit collective` prints the posture the IK settles in.
-pivot_m: [-0.038, 0.109, -0.587]
+# collective_pilot preset at 50 % holds the grip as thesis 4.3.1 describes its model (Fig. 39:
+# "the upper arm rests almost alongside the body, and the forearm is slightly flexed"): the
+# pivot solves, in the IK's own posture at 50 %, shoulder_extension = 90 deg (upper arm along
+# the reclined trunk), shoulder_adduction = 0 (neither abducted nor adducted) and
+# elbow_extension = -30 deg (30 deg of flexion keeps the lever reachable down to -16 % of
+# travel, 25 deg to -12 %, 20 deg to -8 %, barely below the sample's -6 %), rounded to the mm. The rest of the
+# posture follows from the grip orientation and the IK's energy: external rotation -17.6,
+# pronation 68.8, ulnar deviation 25.8, wrist extension 3.6 deg. The grip is 59 mm medial of
+# the shoulder centre: the model, like the thesis', has no trunk or thigh to keep it outboard.
+# Derivation: bench/collective_case.py --design. `arm model posture --cockpit collective`
+# prints the posture the IK settles in.
+pivot_m: [-0.035, -0.059, -0.592]
 radius_m: 0.275
 # Lever direction at angle 0 (horizontal, pointing forward); the angle is positive upward.
 lever_direction: [1.0, 0.0, 0.0]
 reference_angle_deg: 17.5
 travel_deg: 35.0
-# Hand axes at lever angle 0: y along the handle (pivot -> grip), z medial (-y for the left arm).
+# Hand axes at lever angle 0: y along the handle (pivot -> grip); z toward the medial plane
+# (-y for the left arm), rolled 13 deg upward about the handle: the thesis fixes y to the handle
+# but z only by where it points, and 13 deg is the roll of least configuration energy (ergonomic
+# springs + passive muscles, the IK's own comfort measure) at 50 % with this pivot; z exactly
+# horizontal costs 0.011 J more and extends the wrist 17 deg (thesis 4.3.2: wrist flexed).
 hand_y_at_zero: [1.0, 0.0, 0.0]
-hand_z_at_zero: [0.0, -1.0, 0.0]
+hand_z_at_zero: [0.0, -0.97437, 0.22495]      # (0, -cos 13 deg, sin 13 deg)
