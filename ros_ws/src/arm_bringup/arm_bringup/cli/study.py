@@ -3,11 +3,20 @@
 `arm study max-moments --preset P [--side S] -o DIR` runs the maximum isometric joint moments
 study (thesis 3.6.1), writes one CSV and one PNG per motion plus `summary.csv` into DIR, and
 prints our peak moments next to the thesis' (71 / 82 / 107 / 73 N m).
+
+`arm study stepper [--preset P] [--cockpit C] -o DIR` runs the stepper study (thesis 3.6.2,
+Fig. 35, after Huang et al.): the handlebar driven +-8 deg at 1.25 Hz, IK, static optimisation;
+prints the mean activations of deltoid anterior and posterior, biceps and triceps in the pull
+and push phases and whether the thesis' phase order holds (a report: exit 0 either way), and
+writes `stepper.csv` and `stepper.png` (activations over the normalised cycle, like Fig. 35).
+An IK failure (unreachable grip, ...) ends as one line `arm: error: ...` and exit code 2.
 """
 
 from __future__ import annotations
 
 import argparse
+import io
+import math
 from pathlib import Path
 
 from arm_model import ArmModel
@@ -28,6 +37,47 @@ def register(subparsers) -> None:
     mm.add_argument("-o", "--output", type=Path, required=True, metavar="DIR",
                     help="output directory (created if missing)")
     mm.set_defaults(func=cmd_max_moments)
+    st = study_sub.add_parser(
+        "stepper", help="muscle activations on the stepper handlebar (thesis 3.6.2, Fig. 35)",
+        description="Drive the stepper handlebar sinusoidally (thesis 3.6.2, after Huang et "
+                    "al.), solve the IK and the static optimisation, and report the activations "
+                    "of deltoid anterior and posterior, biceps and triceps per phase (pull, "
+                    "push) against the thesis' phase order; write stepper.csv and stepper.png.")
+    st.add_argument("--preset", default="thesis_reference",
+                    help="thesis_reference (default), collective_pilot, ectomorph or endomorph")
+    st.add_argument("--cockpit", default="stepper",
+                    help="cockpit name or YAML file (default: stepper; the arm's side is the "
+                         "cockpit's)")
+    st.add_argument("--amplitude-deg", type=_positive_float, default=8.0, metavar="DEG",
+                    help="handlebar amplitude either way [deg] (default: 8)")
+    st.add_argument("--frequency", type=_positive_float, default=1.25, metavar="HZ",
+                    help="handlebar frequency [Hz] (default: 1.25)")
+    st.add_argument("--cycles", type=_cycles, default=5, metavar="N",
+                    help="cycles simulated, the first discarded as transient (default: 5)")
+    st.add_argument("-o", "--output", type=Path, required=True, metavar="DIR",
+                    help="output directory (created if missing)")
+    st.set_defaults(func=cmd_stepper)
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"must be positive: {text!r}")
+    return value
+
+
+def _cycles(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value < 2:
+        raise argparse.ArgumentTypeError(f"need at least 2 cycles (the first is discarded): "
+                                         f"{text!r}")
+    return value
 
 
 def cmd_max_moments(args: argparse.Namespace) -> int:
@@ -44,3 +94,117 @@ def cmd_max_moments(args: argparse.Namespace) -> int:
     print(format_summary(rows))
     print(f"wrote {len(csvs)} CSV and {len(pngs)} PNG files to {args.output}")
     return 0
+
+
+def cmd_stepper(args: argparse.Namespace) -> int:
+    from arm_dynamics import stepper
+    from arm_ik.cockpit import load_cockpit
+    from arm_ik.tracker import LeverIK
+
+    from arm_rostools.atomic import write_text_atomic
+
+    from ..errors import ParameterError
+
+    cockpit = load_cockpit(args.cockpit)  # bad cockpit/preset raise before any output
+    ik = LeverIK(ArmModel.preset(args.preset, cockpit.side), cockpit)
+    try:
+        drive = stepper.StepperDrive(amplitude=math.radians(args.amplitude_deg),
+                                     frequency=args.frequency, cycles=args.cycles)
+    except ValueError as exc:
+        raise ParameterError(str(exc)) from None
+    result = stepper.run_study(ik, drive)  # an IK failure raises (one line, exit 2)
+    out = Path(args.output)
+    write_text_atomic(out / "stepper.csv", stepper.csv_text(result))
+    write_stepper_png(result, out / "stepper.png")
+    print(stepper.describe(result))
+    print(stepper.format_table(result))
+    print(stepper.describe_health(result))
+    print(f"wrote stepper.csv and stepper.png to {out}")
+    return 0
+
+
+# ----------------------------------------------------------------------------- stepper figure
+_HEAD_STYLES = ("-", "--")
+_BUNDLE_COLOURS = {"deltoid_anterior": "tab:red", "deltoid_posterior": "tab:blue",
+                   "biceps": "tab:green", "triceps": "tab:purple"}
+
+
+def stepper_figure(result):
+    """The figure of the stepper study, laid out like thesis Fig. 35: one panel per Huang
+    bundle (its heads and their mean) over the normalised cycle, the pull half shaded, the
+    phase the thesis expects in each title; the handlebar angle and grip x on top. Drawn on
+    matplotlib's Agg canvas through the object-oriented API (no pyplot, no screen)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from arm_dynamics import stepper
+
+    fig = Figure(figsize=(9.0, 8.0), dpi=120)
+    FigureCanvasAgg(fig)
+    grid = fig.add_gridspec(3, 2, height_ratios=(0.8, 1.5, 1.5))
+    x = 100.0 * result.cycle_grid
+    top = fig.add_subplot(grid[0, :])
+    top.plot(x, result.cycle_mean(math.degrees(1.0) * result.angle), color="0.2", lw=1.5,
+             label="handlebar angle [deg]")
+    top.set_ylabel("handlebar [deg]")
+    twin = top.twinx()
+    twin.plot(x, 1e3 * result.cycle_mean(result.grip[:, 0]), color="tab:orange", lw=1.2,
+              ls="--", label="grip x [mm]")
+    twin.set_ylabel("grip x [mm]", color="tab:orange")
+    top.set_title("handlebar: pull (hand toward the body) then push (hand forward)",
+                  fontsize=9)
+    top.axvspan(0.0, 50.0, color="0.92", zorder=0)
+    for mid in (25.0, 75.0):
+        top.axvline(mid, color="0.5", ls=":", lw=1.0)
+        top.text(mid, 0.03, " mid position", transform=top.get_xaxis_transform(),
+                 fontsize=7, color="0.4", va="bottom")
+    top.set_xlim(0.0, 100.0)
+    top.grid(True, alpha=0.3)
+    for centre, name in ((12.5, "pull"), (62.5, "push")):
+        top.text(centre, 0.5, name, transform=top.get_xaxis_transform(), ha="center",
+                 va="center", fontsize=9, color="0.35")
+    top.legend(loc="upper left", fontsize=7)
+    twin.legend(loc="upper right", fontsize=7)
+    peak = max(float(result.cycle_mean(result.muscle(m)).max())
+               for m in stepper.REPORTED_MUSCLES)
+    ylim = max(0.02, 1.1 * peak)
+    for k, check in enumerate(result.checks):
+        b = check.bundle
+        ax = fig.add_subplot(grid[1 + k // 2, k % 2])
+        ax.axvspan(0.0, 50.0, color="0.92", zorder=0)
+        colour = _BUNDLE_COLOURS.get(b.key, "k")
+        if len(b.muscles) > 1:
+            for m, style in zip(b.muscles, _HEAD_STYLES):
+                ax.plot(x, result.cycle_mean(result.muscle(m)), color=colour, lw=1.0,
+                        ls=style, alpha=0.7, label=m.replace("_", " "))
+        ax.plot(x, result.cycle_mean(result.bundle_activation(b.key)), color=colour, lw=2.2,
+                label=f"{b.label}" + (" (mean of heads)" if len(b.muscles) > 1 else ""))
+        ax.set_xlim(0.0, 100.0)
+        ax.set_ylim(0.0, ylim)
+        ax.grid(True, alpha=0.3)
+        verdict = "holds" if check.holds else "does not hold"
+        ax.set_title(f"{b.label}: pull {check.means[stepper.PULL]:.3f}, push "
+                     f"{check.means[stepper.PUSH]:.3f}\nthesis: {b.expected}; observed: "
+                     f"{check.observed} ({verdict})", fontsize=9)
+        ax.legend(fontsize=7, loc="best")
+        if k // 2 == 1:
+            ax.set_xlabel("% of the handlebar cycle (from the front turning point)")
+        if k % 2 == 0:
+            ax.set_ylabel("activation")
+    d = result.drive
+    fig.suptitle(f"Stepper (thesis 3.6.2, Fig. 35, after Huang et al.): preset {result.preset}, "
+                 f"{result.side} arm\n+-{math.degrees(d.amplitude):g} deg at {d.frequency:g} Hz, "
+                 f"mean of {d.cycles - d.transient_cycles} cycles; gravity, no handle force; "
+                 "model activations only (Huang's EMG is not available as data)", fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def write_stepper_png(result, path: str | Path) -> Path:
+    """Render :func:`stepper_figure` to PNG and write it atomically."""
+    from arm_rostools.atomic import write_bytes_atomic
+
+    buf = io.BytesIO()
+    stepper_figure(result).savefig(buf, format="png")
+    write_bytes_atomic(path, buf.getvalue())
+    return Path(path)
