@@ -94,6 +94,25 @@ def test_torques_satisfy_the_energy_balance_on_random_trajectories(model):
             assert abs(de - power) < 1e-7 * max(1.0, abs(power)), (de, power)
 
 
+def test_a_base_acceleration_is_an_inertial_field(model, frames):
+    # the cockpit accelerating up at a adds m a to every body's weight: a static posture then
+    # needs (g + a)/g times the gravity torques; in free fall (a = -g) none at all
+    so = StaticOptimisation(model)
+    q, zero = frames[0][0], np.zeros(7)
+    g = model.gravity_torque(q)
+    up = so.solve(q, zero, zero, base_acceleration=[0.0, 0.0, 4.0]).torque
+    np.testing.assert_allclose(up, g * (9.80665 + 4.0) / 9.80665, rtol=1e-12, atol=1e-14)
+    fall = so.solve(q, zero, zero, base_acceleration=[0.0, 0.0, -9.80665])
+    np.testing.assert_allclose(fall.torque, 0.0, atol=1e-14)
+    # per sample in solve_many: (N, 3) rows, equal to one solve each
+    acc = np.zeros((3, 3))
+    acc[:, 2] = [0.0, 2.0, -1.0]
+    many = so.solve_many(np.stack([q] * 3), np.zeros((3, 7)), np.zeros((3, 7)), acc)
+    for k in range(3):
+        np.testing.assert_array_equal(many.torque[k],
+                                      so.solve(q, zero, zero, acc[k]).torque)
+
+
 # -- the QP --------------------------------------------------------------------------------------
 def test_optimum_equals_slsqp_and_satisfies_the_kkt_conditions(model, frames):
     so = StaticOptimisation(model)
