@@ -4,12 +4,14 @@ in one run on the same frames.
 Frames: the first ``--seconds`` of ``bags/liverpool_collective_sample.csv`` through the IK
 (collective pilot, left arm, 1 kHz, consecutive samples as the stage sees them). Printed:
 
-* ``StaticOptimisation.solve_many``: the whole static optimisation of a frame (inverse
-  dynamics, muscle split, daqp QP warm-started from the previous frame, forces), frames/s;
-* the same QP alone (daqp workspace update + solve on the prepared rows), frames/s;
-* scipy SLSQP on the same QP data (B_a, c - c0 prepared beforehand, not timed; started from
-  the previous frame's solution, ``ftol`` 1e-12), on ``--slsqp-frames`` evenly spread frames;
-  the ratios are against it, and the largest activation difference is printed too;
+* ``StaticOptimisation.solve_many``: the whole static optimisation of every frame in one
+  compiled call (inverse dynamics, muscle split, daqp QP warm-started from the previous frame,
+  forces), frames/s; and one ``solve_sample`` call per frame from Python;
+* the QP alone (daqp called from a compiled loop on the rows prepared beforehand), frames/s;
+* scipy SLSQP on the same QP data (B_a, c - c0 prepared beforehand, not timed; ``ftol``
+  1e-12), on ``--slsqp-frames`` evenly spread frames, from a fixed start (a = 0.1, a generic
+  optimiser as the thesis used one) and from the previous frame's solution (SLSQP at its
+  best); the ratios are against both, and the largest activation difference is printed too;
 * ``DynamicsStage.process``: the stage's per-sample path, CDR decode and the three per-sample
   messages encoded, samples/s.
 
@@ -30,6 +32,7 @@ from arm_bringup.inputs import read_collective
 from arm_bringup.stages import PIPELINE, settings
 from arm_ik.stage import NOMINAL_GUESS, IKStage
 from arm_pipeline.codecs.kinematics import JointKinematics, encode
+from arm_dynamics.kernels import split as _k
 from arm_dynamics.optimisation import StaticOptimisation
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -79,37 +82,44 @@ def main() -> None:
         out = so.solve_many(traj.q, traj.qd, traj.qdd)
     rates["static optimisation (solve_many)"] = n / _timed(run_all)
 
-    # the QP alone, on rows prepared by the split kernel
-    prepared = []
+    one = StaticOptimisation(model)
+    one.solve_sample(traj.q[0], traj.qd[0], traj.qdd[0])
+    one.reset()
+    rates["one solve_sample call per frame"] = n / _timed(
+        lambda: [one.solve_sample(traj.q[k], traj.qd[k], traj.qdd[k]) for k in range(n)])
+
+    # the QP alone, on the rows of every frame prepared beforehand (one compiled loop)
+    rows, rhs = np.empty((n, 7, 25)), np.empty((n, 7))
     for k in range(n):
-        so._split(traj.q[k], traj.qd[k], traj.qdd[k], so._field)
-        prepared.append((so._rows.copy(), so._bounds.copy()))
-    so.reset()
-    so._solve_qp("muscles", *prepared[0])
+        one.solve_sample(traj.q[k], traj.qd[k], traj.qdd[k])
+        rows[k], rhs[k] = one.qp_rows()
+    qp = StaticOptimisation(model)
+    _k.qp_only(rows[:2], rhs[:2], *qp._muscles_qp)
+    qp.reset()
+    rates["the QP alone (daqp, compiled loop)"] = n / _timed(
+        lambda: _k.qp_only(rows, rhs, *qp._muscles_qp))
 
-    def qp_only():
-        for rows, bounds in prepared:
-            so._solve_qp("muscles", rows, bounds)
-    rates["the QP alone (daqp update + solve)"] = n / _timed(qp_only)
-
-    # SLSQP on the same QP data
+    # SLSQP on the same QP data: from a fixed start (a generic optimiser, as the thesis used
+    # one) and from the previous frame's solution (SLSQP at its best)
     picks = np.linspace(0, n - 1, min(args.slsqp_frames, n)).astype(int)
-    data = []
-    for k in picks:
-        rows, bounds = prepared[k]
-        data.append((rows, bounds[0, 25:]))
-    results = []
-    start = np.full(25, 0.1)
+    slsqp = {}
+    worst = 0.0
+    failures = 0
+    for label, warm in (("cold", False), ("warm", True)):
+        start = np.full(25, 0.1)
+        results = []
 
-    def slsqp_all():
-        nonlocal start
-        for b, d in data:
-            x, ok = _slsqp(b, d, so.weights, start)
-            results.append((x, ok))
-            start = x
-    slsqp_rate = len(picks) / _timed(slsqp_all)
-    worst = max(float(np.abs(x - out.activation[k]).max()) for (x, _), k in zip(results, picks))
-    failures = sum(1 for _, ok in results if not ok)
+        def run(warm=warm, results=results):
+            nonlocal start
+            for k in picks:
+                x, ok = _slsqp(rows[k], rhs[k], so.weights, start)
+                results.append((x, ok))
+                if warm:
+                    start = x
+        slsqp[label] = len(picks) / _timed(run)
+        worst = max(worst, max(float(np.abs(x - out.activation[k]).max())
+                               for (x, _), k in zip(results, picks)))
+        failures += sum(1 for _, ok in results if not ok)
 
     payloads = [encode(JointKinematics(s.stamp_ns, stage.joints, traj.q[k], traj.qd[k],
                                        traj.qdd[k])) for k, s in enumerate(samples)]
@@ -118,9 +128,11 @@ def main() -> None:
 
     print(f"bench_dynamics: {n} frames ({args.seconds:g} s of the sample at 1 kHz), "
           f"SLSQP on {len(picks)} of them")
-    print(f"  {'scipy SLSQP (reference)':38s} {slsqp_rate:10.0f} frames/s")
+    print(f"  {'scipy SLSQP, fixed start':40s} {slsqp['cold']:9.0f} frames/s")
+    print(f"  {'scipy SLSQP, previous frame as start':40s} {slsqp['warm']:9.0f} frames/s")
     for name, r in rates.items():
-        print(f"  {name:38s} {r:10.0f} frames/s   {r / slsqp_rate:7.0f}x SLSQP")
+        print(f"  {name:40s} {r:9.0f} frames/s  {r / slsqp['cold']:7.0f}x / "
+              f"{r / slsqp['warm']:5.0f}x SLSQP (fixed / previous start)")
     print(f"  QP iterations per frame: mean {out.iterations.mean():.2f}, max "
           f"{out.iterations.max()}; reserves max {np.abs(out.reserve).max():.1e} N m; "
           f"torque residual max {out.residual.max():.1e} N m")

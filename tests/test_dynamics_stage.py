@@ -135,11 +135,12 @@ def test_reserves_are_reported_in_the_diagnostics(trajectory):
     assert int(status.values["samples_with_reserves"]) == 1
 
 
-def test_a_qp_failure_publishes_the_reserve_solution_and_says_so(trajectory, monkeypatch):
+def test_a_qp_failure_publishes_the_reserve_solution_and_says_so(trajectory):
     st = stage()
     stamp, q, qd, qdd = (x[3] for x in trajectory)
     st.process(message(st, stamp, q, qd, qdd))
-    monkeypatch.setattr(st.optimisation, "_solve_qp", lambda *args: (np.zeros(0), 0, -2))
+    # a real failure: daqp stopped by its iteration limit on a cold start
+    st.optimisation = StaticOptimisation(st.model, iteration_limit=1)
     out = by_topic(st.process(message(st, stamp + 10**6, q, qd, qdd)))
     acts = deserialize_message(out[topics.MUSCLE_ACTIVATIONS][0], JointState)
     reserves = deserialize_message(out[topics.RESERVE_TORQUES][0], JointState)
@@ -150,7 +151,7 @@ def test_a_qp_failure_publishes_the_reserve_solution_and_says_so(trajectory, mon
                                atol=1e-12)
     status = report(out[topics.DIAGNOSTICS][-1])  # immediately, at that sample
     assert status.level == "WARN" and "QP failed on 1 samples" in status.message
-    assert "reserve solution" in status.message and status.values["qp_last_exitflag"] == "-2"
+    assert "reserve solution" in status.message and status.values["qp_last_exitflag"] == "-4"
 
 
 def test_weights_are_an_array_parameter():

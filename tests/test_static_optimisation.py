@@ -179,15 +179,36 @@ def test_a_torque_the_muscles_cannot_produce_engages_the_reserves(model, frames)
     assert np.any(s.activation == 1.0)  # some muscles saturated
 
 
-def test_a_qp_failure_gives_the_reserve_solution(model, frames, monkeypatch):
-    so = StaticOptimisation(model)
+def test_a_qp_failure_gives_the_reserve_solution(model, frames):
+    # a real failure: daqp stopped by its iteration limit (a cold start needs about 10)
+    so = StaticOptimisation(model, iteration_limit=1)
     q, qd, qdd = (f[3] for f in frames)
-    monkeypatch.setattr(so, "_solve_qp", lambda *args: (np.zeros(0), 0, -4))
     s = so.solve(q, qd, qdd)
-    assert s.status == RESERVE_FALLBACK and s.exitflag == -4
+    assert s.status == RESERVE_FALLBACK and s.exitflag == -4 and s.iterations == 0
     np.testing.assert_array_equal(s.activation, 0.0)
     np.testing.assert_allclose(s.reserve, s.torque - s.passive_torque, atol=1e-12)
+    np.testing.assert_allclose(s.force, model.muscle_forces(q, qd, np.zeros(25)), rtol=1e-13)
     assert s.residual < 1e-12
+    # the next sample starts cold again and, given the iterations, is solved
+    ok = StaticOptimisation(model).solve(q, qd, qdd)
+    assert ok.status == SOLVED and ok.iterations > 1
+
+
+def test_the_compiled_daqp_call_equals_daqps_own_python_interface(model, frames):
+    # the C structs mirrored in arm_dynamics.kernels.daqp_c against daqp's Cython wrapper
+    import daqp
+
+    so = StaticOptimisation(model)
+    sense = np.r_[np.zeros(25), np.full(7, 5)].astype(np.int32)
+    for q, qd, qdd in list(zip(*frames))[::50]:
+        s = so.solve(q, qd, qdd)
+        b, d = so.qp_rows()
+        x, fval, flag, info = daqp.solve(np.eye(25), np.zeros(25), b, np.r_[np.ones(25), d],
+                                         np.r_[np.zeros(25), d], sense, primal_tol=1e-9,
+                                         eq_reduction=-1)
+        assert flag == 1
+        np.testing.assert_allclose(s.activation, np.clip(x, 0, 1), atol=1e-12)
+        assert abs(s.cost - fval) < 1e-12
 
 
 def test_weights_shift_the_load(model, frames):
@@ -203,7 +224,7 @@ def test_weights_shift_the_load(model, frames):
 
 @pytest.mark.parametrize("kwargs, message", [
     ({"weights": np.ones(24)}, "25 positive"), ({"weights": -1.0}, "25 positive"),
-    ({"reserve_optimal_torque": 0.0}, "positive")])
+    ({"reserve_optimal_torque": 0.0}, "positive"), ({"iteration_limit": 0}, "at least 1")])
 def test_bad_settings_are_refused(model, kwargs, message):
     with pytest.raises(OptimisationSettingsError, match=message):
         StaticOptimisation(model, **kwargs)
@@ -216,3 +237,8 @@ def test_bad_kinematics_are_refused(model):
         so.solve(q, np.r_[np.nan, np.zeros(6)], q)
     with pytest.raises(DynamicsInputError, match="shape"):
         so.solve(np.zeros(6), q, q)
+    rows = np.zeros((5, 7))
+    bad = rows.copy()
+    bad[3, 2] = np.inf
+    with pytest.raises(DynamicsInputError, match="row 3"):
+        so.solve_many(rows, bad, rows)

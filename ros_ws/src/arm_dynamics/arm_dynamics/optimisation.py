@@ -27,13 +27,14 @@ solves the QP without them, so a producible torque is produced by the muscles *e
 on the samples where daqp reports the first one infeasible. (A single QP with a much smaller
 r0 would do both, but at r0 = 1e-5 daqp's dual iterations lose the infeasible cases.)
 
-The QPs are solved by daqp (a dual active-set solver) through persistent workspaces
-(:class:`daqp.Model`): the Hessian is factorised once, each sample updates only the
-constraint rows and their bounds, and the previous sample's active set is the warm start
-(usually one iteration). The reserves, the QP's exit flag and iterations and the torque
-residual of every sample are returned, never hidden. Should daqp fail on both, the sample
-gets the *reserve solution* (a = 0, every torque beyond the passive one from the reserves),
-flagged by its status, and the workspaces are set up afresh for the next sample.
+The whole sample is one compiled call (:func:`arm_dynamics.kernels.split.sample`; N samples:
+:func:`~arm_dynamics.kernels.split.many`): the torque split, then daqp (a dual active-set QP
+solver in C) called from the compiled code through its C API (:mod:`arm_dynamics.kernels.daqp_c`),
+warm-started from the previous sample's working set (usually one iteration), then the forces,
+reserves and residual. The reserves, the QP's exit flag and iterations and the torque residual
+of every sample are returned, never hidden. Should daqp fail on both QPs (or reach the
+iteration limit), the sample gets the *reserve solution* (a = 0, every torque beyond the
+passive one from the reserves), flagged by its status, and the next sample starts cold.
 """
 
 from __future__ import annotations
@@ -41,22 +42,19 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import NamedTuple
 
-import daqp
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from arm_model import ArmModel
 
 from .errors import DynamicsInputError, OptimisationSettingsError
+from .kernels import daqp_c
 from .kernels import split as _k
 
 MUSCLES, JOINTS = _k.MUSCLES, _k.JOINTS
-_N = MUSCLES + JOINTS
-_EQUALITY = 5  # daqp's sense flag of an equality constraint
-_INFINITY = 1e30  # daqp's "no bound"
 
 #: Status of a sample's solution (:attr:`ActivationSolution.status`).
-SOLVED, RESERVES, RESERVE_FALLBACK = 0, 1, 2
+SOLVED, RESERVES, RESERVE_FALLBACK = _k.SOLVED, _k.RESERVES, _k.RESERVE_FALLBACK
 STATUS_NAMES = {SOLVED: "solved by the muscles", RESERVES: "solved with reserves",
                 RESERVE_FALLBACK: "reserve solution (QP failed)"}
 
@@ -64,6 +62,9 @@ STATUS_NAMES = {SOLVED: "solved by the muscles", RESERVES: "solved with reserves
 RESERVE_OPTIMAL_TORQUE = 1e-3
 #: daqp's primal feasibility tolerance: bounds and equality rows hold to this.
 PRIMAL_TOLERANCE = 1e-9
+#: daqp's default iteration limit per QP.
+ITERATION_LIMIT = 10_000
+_INFINITY = 1e30  # daqp's "no bound"
 
 
 class SolveInfo(NamedTuple):
@@ -135,15 +136,18 @@ class StaticOptimisation:
         model: The arm.
         weights: The diagonal of W (25,) (thesis eq. 3.58: the identity), or a scalar; > 0.
         reserve_optimal_torque: r0 [N m] (> 0); the reserve penalty is 1/r0² per (N m)².
+        iteration_limit: daqp's iteration limit per QP (a bound on the work of a sample; one
+            that hits it gets the reserve solution).
 
-    The object keeps the QP workspace (and hence the warm start) between calls: feed it the
+    The object keeps the QPs' working sets (the warm start) between calls: feed it the
     samples of one trajectory in order. :meth:`reset` forgets the warm start.
     """
 
     def __init__(self, model: ArmModel, weights: ArrayLike = 1.0,
-                 reserve_optimal_torque: float = RESERVE_OPTIMAL_TORQUE) -> None:
-        w = np.broadcast_to(np.asarray(weights, dtype=float), (MUSCLES,)).copy() \
-            if np.ndim(weights) == 0 else np.asarray(weights, dtype=float)
+                 reserve_optimal_torque: float = RESERVE_OPTIMAL_TORQUE,
+                 iteration_limit: int = ITERATION_LIMIT) -> None:
+        w = np.full(MUSCLES, float(weights)) if np.ndim(weights) == 0 \
+            else np.array(weights, dtype=float)
         if w.shape != (MUSCLES,) or not np.all(np.isfinite(w)) or np.any(w <= 0):
             raise OptimisationSettingsError(
                 f"muscle weights must be {MUSCLES} positive numbers, got {np.ravel(weights)}")
@@ -151,162 +155,127 @@ class StaticOptimisation:
         if not (np.isfinite(r0) and r0 > 0):
             raise OptimisationSettingsError(
                 f"reserve optimal torque must be positive, got {reserve_optimal_torque}")
+        if int(iteration_limit) < 1:
+            raise OptimisationSettingsError(
+                f"iteration limit must be at least 1, got {iteration_limit}")
         self.model = model
         self.weights = w
         self.reserve_optimal_torque = r0
         self._data = model.data
         self._field = np.ascontiguousarray(model.inertial_field(), dtype=float)
-        # the QP without reserves: B_a a = c - c0 (filled by the split kernel)
-        self._rows = np.zeros((JOINTS, MUSCLES))
-        self._bounds = np.zeros((2, MUSCLES + JOINTS))
-        self._bounds[0, :MUSCLES], self._bounds[1, :MUSCLES] = 1.0, 0.0
-        # the QP with reserves: [B_a | I] (a, r) = c - c0, r free
-        self._reserve_rows = np.zeros((JOINTS, _N))
-        self._reserve_rows[:, MUSCLES:] = np.eye(JOINTS)
-        self._reserve_bounds = np.zeros((2, _N + JOINTS))
-        self._reserve_bounds[0, :MUSCLES], self._reserve_bounds[1, :MUSCLES] = 1.0, 0.0
-        self._reserve_bounds[0, MUSCLES:_N] = _INFINITY
-        self._reserve_bounds[1, MUSCLES:_N] = -_INFINITY
-        self._problems = {
-            "muscles": (np.diag(w), np.zeros(MUSCLES),
-                        np.r_[np.zeros(MUSCLES), np.full(JOINTS, _EQUALITY)].astype(np.int32)),
-            "reserves": (np.diag(np.r_[w, np.full(JOINTS, 1.0 / r0**2)]), np.zeros(_N),
-                         np.r_[np.zeros(_N), np.full(JOINTS, _EQUALITY)].astype(np.int32)),
-        }
-        self._active, self._passive = np.zeros(MUSCLES), np.zeros(MUSCLES)
-        self._parts = np.zeros((2, JOINTS))
-        self._no_reserve = np.zeros(JOINTS)
-        self._qp: dict[str, daqp.Model] = {}
+        self._muscles_qp = self._qp(np.diag(w), MUSCLES, 0, iteration_limit)
+        self._reserve_qp = self._qp(np.diag(np.r_[w, np.full(JOINTS, 1.0 / r0**2)]), MUSCLES,
+                                    JOINTS, iteration_limit)
+        self._out = np.zeros(_k.OUT_SIZE)
+        self._info = np.zeros(_k.INFO_SIZE)
+        o = self._out
+        #: The last sample's results (views, overwritten by the next sample; [N m], [N]).
+        self.activation = o[_k.ACTIVATION:_k.ACTIVATION + MUSCLES]
+        self.force = o[_k.FORCE:_k.FORCE + MUSCLES]
+        self.reserve = o[_k.RESERVE:_k.RESERVE + JOINTS]
+        self.muscle_torque = o[_k.MUSCLE_TORQUE:_k.MUSCLE_TORQUE + JOINTS]
+        self.torque = o[_k.TORQUE:_k.TORQUE + JOINTS]
+        self.passive_torque = o[_k.PASSIVE_TORQUE:_k.PASSIVE_TORQUE + JOINTS]
 
-    # -- the workspaces ----------------------------------------------------------------------
+    @staticmethod
+    def _qp(hessian, bounded: int, free: int, iteration_limit: int):
+        """daqp buffers of a QP: ``bounded`` variables in [0, 1], then ``free`` ones, and the
+        7 equality rows."""
+        fb, ib, lb = daqp_c.new_qp(hessian, JOINTS, PRIMAL_TOLERANCE)
+        n = bounded + free
+        _, _, a, bu, bl, _, _, _ = daqp_c.offsets(n, n + JOINTS)
+        if free:  # the rows [B_a | I]: the reserves' identity is constant (B_a: per sample)
+            fb[a:a + JOINTS * n].reshape(JOINTS, n)[:, bounded:] = np.eye(JOINTS)
+        fb[bu:bu + bounded], fb[bl:bl + bounded] = 1.0, 0.0
+        fb[bu + bounded:bu + n], fb[bl + bounded:bl + n] = _INFINITY, -_INFINITY
+        daqp_c.set_iteration_limit(lb, int(iteration_limit))
+        return fb, ib, lb
+
     def reset(self) -> None:
-        """Forget the warm start: the next sample sets the QPs up from scratch."""
-        self._qp.clear()
-
-    def _solve_qp(self, which: str, rows, bounds) -> tuple[NDArray[np.float64], int, int]:
-        """(x, iterations, exitflag) of QP ``which`` with these rows and bounds."""
-        model = self._qp.get(which)
-        if model is None:
-            hessian, cost, sense = self._problems[which]
-            model = daqp.Model()
-            model.settings = {"primal_tol": PRIMAL_TOLERANCE}
-            flag, _ = model.setup(hessian, cost, rows, bounds[0], bounds[1], sense)
-        else:
-            flag = model.update(A=rows, bupper=bounds[0], blower=bounds[1])
-        if flag < 0:
-            self._qp.pop(which, None)
-            return np.zeros(0), 0, int(flag)
-        x, _, flag, info = model.solve()
-        if flag < 0 or not np.all(np.isfinite(x)):
-            # a failed (or infeasible) working set is no warm start for the next sample
-            self._qp.pop(which, None)
-        else:
-            self._qp[which] = model
-        return x, int(info["iterations"]), int(flag)
+        """Forget the warm start: the next sample starts both QPs from an empty working set."""
+        for _, ib, _ in (self._muscles_qp, self._reserve_qp):
+            ib[:ib.shape[0] - JOINTS] = 0
 
     # -- one sample --------------------------------------------------------------------------
-    def _split(self, q, qd, qdd, field) -> None:
-        worst = _k.split(self._data, q, qd, qdd, field, self._rows, self._bounds,
-                         self._active, self._passive, self._parts)
-        if not np.isfinite(worst):
+    def solve_sample(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike,
+                     base_acceleration: ArrayLike | None = None) -> SolveInfo:
+        """Solve the sample at q [rad], q̇ [rad/s], q̈ [rad/s²] (each (7,)), with an optional
+        world-frame cockpit acceleration [m/s²] (3,), into :attr:`activation`,
+        :attr:`force`, :attr:`reserve`, :attr:`muscle_torque`, :attr:`torque` (c) and
+        :attr:`passive_torque` (c0): the stage's per-sample path, one compiled call.
+
+        Raises:
+            DynamicsInputError: a value that is not finite, or a wrong shape.
+        """
+        q, qd, qdd = (_vector(v, name) for v, name in ((q, "q"), (qd, "qd"), (qdd, "qdd")))
+        info = self._info
+        _k.sample(self._data, q, qd, qdd, self._field_of(base_acceleration), *self._muscles_qp,
+                  *self._reserve_qp, self.weights, self.reserve_optimal_torque, self._out, info)
+        if info[4] == _k.BAD_INPUT:
             raise DynamicsInputError("joint kinematics not finite")
+        return SolveInfo(float(info[0]), float(info[1]), int(info[2]), int(info[3]),
+                         int(info[4]))
+
+    def solve(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike,
+              base_acceleration: ArrayLike | None = None) -> ActivationSolution:
+        """:meth:`solve_sample`, its results copied into an :class:`ActivationSolution`."""
+        info = self.solve_sample(q, qd, qdd, base_acceleration)
+        return ActivationSolution(self.torque.copy(), self.passive_torque.copy(),
+                                  self.activation.copy(), self.force.copy(),
+                                  self.muscle_torque.copy(), self.reserve.copy(), *info)
+
+    def qp_rows(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """B_a (7, 25) [N m] and c - c0 (7,) [N m] of the last sample (copies): the muscles'
+        QP, for comparisons with other solvers."""
+        fb = self._muscles_qp[0]
+        _, _, a, bu, _, _, _, _ = daqp_c.offsets(MUSCLES, MUSCLES + JOINTS)
+        return (fb[a:a + JOINTS * MUSCLES].reshape(JOINTS, MUSCLES).copy(),
+                fb[bu + MUSCLES:bu + MUSCLES + JOINTS].copy())
 
     def _field_of(self, base_acceleration) -> NDArray[np.float64]:
         if base_acceleration is None:
             return self._field
         return np.ascontiguousarray(self.model.inertial_field(base_acceleration))
 
-    def solve(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike,
-              base_acceleration: ArrayLike | None = None) -> ActivationSolution:
-        """The static optimisation at q [rad], q̇ [rad/s], q̈ [rad/s²] (each (7,)), with an
-        optional world-frame cockpit acceleration [m/s²] (3,).
-
-        Raises:
-            DynamicsInputError: a value that is not finite, or a wrong shape.
-        """
-        out = [np.empty(MUSCLES), np.empty(MUSCLES), np.empty(JOINTS), np.empty(JOINTS)]
-        info = self.solve_into(q, qd, qdd, *out, base_acceleration=base_acceleration)
-        activation, force, reserve, muscle_torque = out
-        return ActivationSolution(self.torque.copy(), self.passive_torque.copy(), activation,
-                                  force, muscle_torque, reserve, *info)
-
-    def solve_into(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike,
-                   activation: NDArray[np.float64], force: NDArray[np.float64],
-                   reserve: NDArray[np.float64], muscle_torque: NDArray[np.float64],
-                   base_acceleration: ArrayLike | None = None) -> SolveInfo:
-        """:meth:`solve` writing a (25,), F (25,), r (7,) and c_0 + B_a a (7,) into the given
-        arrays (the per-sample path of the stage: no allocation); c and c_0 are then
-        :attr:`torque` and :attr:`passive_torque`."""
-        q, qd, qdd = (_vector(v, name) for v, name in ((q, "q"), (qd, "qd"), (qdd, "qdd")))
-        self._split(q, qd, qdd, self._field_of(base_acceleration))
-        return self._solve_into(activation, force, reserve, muscle_torque)
-
-    @property
-    def torque(self) -> NDArray[np.float64]:
-        """c = M q̈ + h + g [N m] (7,) of the last sample (a view, overwritten by the next)."""
-        return self._parts[0]
-
-    @property
-    def passive_torque(self) -> NDArray[np.float64]:
-        """c_0 [N m] (7,) of the last sample (a view, overwritten by the next)."""
-        return self._parts[1]
-
-    def _solve_into(self, activation, force, reserve, muscle_torque) -> SolveInfo:
-        """Solve the QPs of the last split and write the solution."""
-        x, iterations, flag = self._solve_qp("muscles", self._rows, self._bounds)
-        status = SOLVED
-        if flag >= 0 and np.all(np.isfinite(x)):
-            a, r = x, self._no_reserve
-        else:
-            self._reserve_rows[:, :MUSCLES] = self._rows
-            self._reserve_bounds[:, _N:] = self._bounds[:, MUSCLES:]
-            x, more, flag = self._solve_qp("reserves", self._reserve_rows,
-                                           self._reserve_bounds)
-            iterations += more
-            if flag >= 0 and np.all(np.isfinite(x)):
-                a, r, status = x[:MUSCLES], x[MUSCLES:], RESERVES
-            else:
-                a, r = np.zeros(MUSCLES), self._bounds[0, MUSCLES:].copy()
-                iterations, status = 0, RESERVE_FALLBACK
-        residual, cost = _k.finish(self._rows, self._active, self._passive, self._parts,
-                                   np.ascontiguousarray(a), np.ascontiguousarray(r),
-                                   self.weights, self.reserve_optimal_torque, activation,
-                                   force, reserve, muscle_torque)
-        return SolveInfo(residual, cost, iterations, flag, status)
-
     # -- many samples ------------------------------------------------------------------------
     def solve_many(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike,
                    base_acceleration: ArrayLike | None = None) -> ActivationTrajectory:
-        """:meth:`solve` for the rows of (N, 7) q, q̇, q̈, in order (one warm-started
-        workspace); ``base_acceleration`` (3,) or (N, 3) [m/s²]."""
+        """:meth:`solve` for the rows of (N, 7) q, q̇, q̈, in order, in one compiled call (the
+        samples warm-start each other); ``base_acceleration`` (3,) or (N, 3) [m/s²].
+
+        Raises:
+            DynamicsInputError: a row that is not finite (named), or wrong shapes.
+        """
         q, qd, qdd = (_rows(v, name) for v, name in ((q, "q"), (qd, "qd"), (qdd, "qdd")))
         n = q.shape[0]
         if qd.shape[0] != n or qdd.shape[0] != n:
             raise DynamicsInputError(f"q, qd, qdd have {n}, {qd.shape[0]}, {qdd.shape[0]} rows")
         fields = self._fields(base_acceleration, n)
-        out = ActivationTrajectory(
-            torque=np.empty((n, JOINTS)), passive_torque=np.empty((n, JOINTS)),
-            activation=np.empty((n, MUSCLES)), force=np.empty((n, MUSCLES)),
-            muscle_torque=np.empty((n, JOINTS)), reserve=np.empty((n, JOINTS)),
-            residual=np.empty(n), cost=np.empty(n), iterations=np.empty(n, dtype=np.int64),
-            exitflag=np.empty(n, dtype=np.int64), status=np.empty(n, dtype=np.int64))
-        for k in range(n):
-            self._split(q[k], qd[k], qdd[k], fields[k])
-            (out.residual[k], out.cost[k], out.iterations[k], out.exitflag[k],
-             out.status[k]) = self._solve_into(out.activation[k], out.force[k],
-                                               out.reserve[k], out.muscle_torque[k])
-            out.torque[k], out.passive_torque[k] = self._parts
-        return out
+        out = np.zeros((n, _k.OUT_SIZE))
+        info = np.zeros((n, _k.INFO_SIZE))
+        done = _k.many(self._data, q, qd, qdd, fields, *self._muscles_qp, *self._reserve_qp,
+                       self.weights, self.reserve_optimal_torque, out, info)
+        if done < n:
+            raise DynamicsInputError(f"joint kinematics not finite in row {done}")
+        return ActivationTrajectory(
+            torque=out[:, _k.TORQUE:_k.TORQUE + JOINTS],
+            passive_torque=out[:, _k.PASSIVE_TORQUE:_k.PASSIVE_TORQUE + JOINTS],
+            activation=out[:, _k.ACTIVATION:_k.ACTIVATION + MUSCLES],
+            force=out[:, _k.FORCE:_k.FORCE + MUSCLES],
+            muscle_torque=out[:, _k.MUSCLE_TORQUE:_k.MUSCLE_TORQUE + JOINTS],
+            reserve=out[:, _k.RESERVE:_k.RESERVE + JOINTS],
+            residual=info[:, 0].copy(), cost=info[:, 1].copy(),
+            iterations=info[:, 2].astype(np.int64), exitflag=info[:, 3].astype(np.int64),
+            status=info[:, 4].astype(np.int64))
 
     def _fields(self, base_acceleration, n: int) -> NDArray[np.float64]:
         if base_acceleration is None:
-            return np.broadcast_to(self._field, (n, 3))
+            return np.ascontiguousarray(np.broadcast_to(self._field, (n, 3)))
         a = np.asarray(base_acceleration, dtype=float)
         if a.shape not in ((3,), (n, 3)):
             raise DynamicsInputError(f"base_acceleration must have shape (3,) or ({n}, 3), "
                                      f"got {a.shape}")
-        a = np.broadcast_to(a, (n, 3))
-        return np.array([self.model.inertial_field(row) for row in a])
+        return np.array([self.model.inertial_field(row) for row in np.broadcast_to(a, (n, 3))])
 
 
 def _vector(value: ArrayLike, name: str) -> NDArray[np.float64]:

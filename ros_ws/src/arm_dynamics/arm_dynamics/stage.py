@@ -28,7 +28,7 @@ from arm_pipeline.markers import encode_arm_markers
 from arm_pipeline.stage import SampleStage, StageConfig
 
 from .errors import DynamicsError
-from .optimisation import (JOINTS, MUSCLES, RESERVE_FALLBACK, RESERVE_OPTIMAL_TORQUE,
+from .optimisation import (JOINTS, MUSCLES, RESERVE_FALLBACK, RESERVE_OPTIMAL_TORQUE, SOLVED,
                            StaticOptimisation)
 
 DIAGNOSTIC_NAME = "arm_dynamics: inverse dynamics and static optimisation"
@@ -85,8 +85,6 @@ class DynamicsStage(SampleStage):
         self._marker_period_ns = (int(round(1e9 / config.marker_rate))
                                   if config.marker_rate > 0 else 0)
         self._next_marker: int | None = None
-        self._a, self._f = np.empty(MUSCLES), np.empty(MUSCLES)
-        self._r, self._mt = np.empty(JOINTS), np.empty(JOINTS)
         self.max_reserve = np.zeros(JOINTS)
         self.reserve_samples = 0
         self.fallbacks = 0
@@ -95,7 +93,7 @@ class DynamicsStage(SampleStage):
         self.max_residual = 0.0
         self.last_exitflag = 0
         # compiled code and the QP workspace loaded before the node subscribes
-        self.optimisation.solve(np.zeros(JOINTS), np.zeros(JOINTS), np.zeros(JOINTS))
+        self.optimisation.solve_sample(np.zeros(JOINTS), np.zeros(JOINTS), np.zeros(JOINTS))
         self.optimisation.reset()
 
     def decode(self, data: bytes) -> tuple[int, kinematics.JointKinematics]:
@@ -108,30 +106,29 @@ class DynamicsStage(SampleStage):
 
     def compute(self, stamp_ns: int, k: kinematics.JointKinematics) -> list:
         so = self.optimisation
-        residual, _, iterations, flag, status = so.solve_into(k.q, k.qd, k.qdd, self._a,
-                                                              self._f, self._r, self._mt)
-        self._account(stamp_ns, residual, iterations, flag, status)
-        torque = so.torque
-        out = [(topics.JOINT_TORQUES, encode_torques(stamp_ns, self.joints, torque)),
-               (topics.MUSCLE_ACTIVATIONS, encode_activations(stamp_ns, self.muscles, self._a,
-                                                              self._f)),
-               (topics.RESERVE_TORQUES, encode_torques(stamp_ns, self.joints, self._r))]
+        residual, _, iterations, flag, status = so.solve_sample(k.q, k.qd, k.qdd)
+        self._account(stamp_ns, so.reserve, residual, iterations, flag, status)
+        out = [(topics.JOINT_TORQUES, encode_torques(stamp_ns, self.joints, so.torque)),
+               (topics.MUSCLE_ACTIVATIONS, encode_activations(stamp_ns, self.muscles,
+                                                              so.activation, so.force)),
+               (topics.RESERVE_TORQUES, encode_torques(stamp_ns, self.joints, so.reserve))]
         if self.config.marker_rate >= 0 and (self._next_marker is None
                                              or stamp_ns >= self._next_marker):
             joints, chain = self.model.skeleton(k.q)
             out.append((topics.MARKERS, encode_arm_markers(
-                stamp_ns, joints, chain, self.model.muscle_points(k.q), self._a,
+                stamp_ns, joints, chain, self.model.muscle_points(k.q), so.activation,
                 low=0.0, high=1.0)))
             self._next_marker = stamp_ns + self._marker_period_ns
         if status == RESERVE_FALLBACK:
             out.append((topics.DIAGNOSTICS, self.report()))
         return out
 
-    def _account(self, stamp_ns: int, residual: float, iterations: int, flag: int,
-                 status: int) -> None:
-        np.maximum(self.max_reserve, np.abs(self._r), out=self.max_reserve)
-        if np.abs(self._r).max() > RESERVE_WARNING:
-            self.reserve_samples += 1
+    def _account(self, stamp_ns: int, reserve: np.ndarray, residual: float, iterations: int,
+                 flag: int, status: int) -> None:
+        if status != SOLVED:  # the reserves are exactly zero otherwise
+            np.maximum(self.max_reserve, np.abs(reserve), out=self.max_reserve)
+            if np.abs(reserve).max() > RESERVE_WARNING:
+                self.reserve_samples += 1
         if status == RESERVE_FALLBACK:
             self.fallbacks += 1
             if self.first_fallback_ns is None:
