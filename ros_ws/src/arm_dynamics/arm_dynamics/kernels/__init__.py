@@ -1,7 +1,10 @@
 """The compiled core of the dynamics stage (numba, cached; see :mod:`arm_model.kernels.jit`).
 
-- :mod:`.split`: one sample's torque split, c = c0 + B_a a (thesis eqs. 3.54-3.56), written
-  straight into the QP's constraint rows, and the solution's forces, torques and residual.
+- :mod:`.split`: one whole sample of the static optimisation (the torque split
+  c = c0 + B_a a, the muscles' QP, the reserve QP where needed, the solution's forces and
+  residual) and a loop over N samples;
+- :mod:`.daqp_c`: daqp's C API (``daqp_quadprog``) called from compiled code, the QP buffers
+  and the warm start.
 
-:class:`arm_dynamics.optimisation.StaticOptimisation` is the Python API over these and the QP.
+:class:`arm_dynamics.optimisation.StaticOptimisation` is the Python API over these.
 """
