@@ -36,6 +36,22 @@ def test_bad_parameters_are_one_line_and_exit_2(params, message):
     assert "Traceback" not in r.stderr
 
 
+@pytest.mark.parametrize("params,message", [
+    (["muscle_weights:=[1.0, 2.0]"], "arm_dynamics: error: parameter 'muscle_weights': "),
+    (["muscle_weights:=[" + ", ".join(["-1.0"] * 25) + "]"],
+     "arm_dynamics: error: muscle weights must be 25 positive numbers"),
+    (["reserve_optimal_torque:=0.0"],
+     "arm_dynamics: error: reserve optimal torque must be positive"),
+    (["side:=middle"], "arm_dynamics: error: "),
+])
+def test_bad_dynamics_parameters_are_one_line_and_exit_2(params, message):
+    args = [a for p in params for a in ("-p", p)]
+    r = _node("arm_dynamics.node", "--ros-args", *args)
+    assert r.returncode == 2, r.stderr
+    assert r.stderr.startswith(message) and r.stderr.count("\n") == 1, r.stderr
+    assert "Traceback" not in r.stderr
+
+
 @pytest.mark.parametrize("argv,message", [
     ([], "usage: python -m arm_pipeline.node"),
     (["no_such_module:Stage"], "arm_pipeline.node: error: cannot load stage "
