@@ -33,6 +33,7 @@ $(KERNELS): $(STAMP) $(KERNEL_SOURCES)
 run: $(KERNELS)
 	$(BIN)/arm model info --preset collective_pilot --side left
 	$(BIN)/arm study max-moments --preset thesis_reference -o runs/max_moments
+	$(BIN)/arm study stepper -o runs/stepper
 	$(BIN)/arm model posture --cockpit collective
 	$(BIN)/arm run bags/liverpool_collective_sample.csv
 
