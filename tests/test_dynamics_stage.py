@@ -75,6 +75,9 @@ def test_the_seat_places_the_arm_as_the_ik_does():
     q = np.radians([-30.0, 88.0, -20.0, -30.0, 50.0, 20.0, 0.0])
     np.testing.assert_array_equal(st.model.gravity_torque(q), ik.model.gravity_torque(q))
     assert st.config.trunk_pitch_deg == 10.0 and st.config.side == "left"
+    # and the node's defaults are the default cockpit's, as the IK's are
+    default = DynamicsStage()
+    np.testing.assert_array_equal(default.model.gravity_torque(q), ik.model.gravity_torque(q))
 
 
 def test_markers_are_coloured_by_activation(trajectory):

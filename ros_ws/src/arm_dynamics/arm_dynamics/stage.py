@@ -44,7 +44,8 @@ class DynamicsConfig(StageConfig):
         preset: Arm preset.
         side: The arm ("left" or "right"): the cockpit's side.
         trunk_pitch_deg: Seat-back recline of the trunk [deg] (the cockpit's): it turns
-            gravity in the shoulder frame.
+            gravity in the shoulder frame. ``arm run``/``arm process`` pass the cockpit's
+            side and recline; the defaults are the collective cockpit's, as the IK's.
         muscle_weights: Diagonal of W (25 values, muscle order of the model; thesis eq. 3.58:
             all 1).
         reserve_optimal_torque: r0 [N m] of the reserve actuators: the penalty of a reserve
@@ -55,7 +56,7 @@ class DynamicsConfig(StageConfig):
 
     preset: str = "collective_pilot"
     side: str = "left"
-    trunk_pitch_deg: float = 0.0
+    trunk_pitch_deg: float = 10.0
     muscle_weights: tuple = (1.0,) * MUSCLES
     reserve_optimal_torque: float = RESERVE_OPTIMAL_TORQUE
     marker_rate: float = 30.0
