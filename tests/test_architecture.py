@@ -13,7 +13,7 @@ import pytest
 
 SRC = Path(__file__).resolve().parents[1] / "ros_ws" / "src"
 PACKAGES = sorted(p.name for p in SRC.iterdir() if (p / "package.xml").exists())
-STAGES = {"arm_ik", "arm_dynamics"}  # one package per pipeline stage (arm_impedance to come)
+STAGES = {"arm_ik", "arm_dynamics", "arm_impedance"}  # one package per pipeline stage
 
 #: Which of our packages each package may import (docs/architecture.md, "Who may import whom").
 ALLOWED = {

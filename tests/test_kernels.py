@@ -158,7 +158,7 @@ def test_a_missing_kernel_cache_is_detected(tmp_path):
     env = {**os.environ, "ARM_KERNEL_CACHE": str(tmp_path / "empty")}
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
                          timeout=120, check=True).stdout.strip()
-    assert out == "arm_model,arm_ik,arm_dynamics"
+    assert out == "arm_model,arm_ik,arm_dynamics,arm_impedance"
     from arm_bringup.compile import missing
 
     assert missing() == []

@@ -2,8 +2,9 @@
 
 ``make setup`` runs it, so that no user-facing command pays the compile (about 40 s of
 LLVM on a fresh machine; a cached load afterwards takes well under a second). The model's,
-the IK's and the dynamics' kernels compile in parallel processes (each links the model's it
-calls). Cache folders of older kernel sources are removed. Exit 1 if a compile fails.
+the IK's, the dynamics' and the impedance's kernels compile in parallel processes (each links
+the model's it calls). Cache folders of older kernel sources are removed. Exit 1 if a compile
+fails.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from concurrent.futures import ProcessPoolExecutor
 
 #: (package, module with warm_up()) for every package with kernels, upstream first.
 WARM_UPS = (("arm_model", "arm_model.warmup"), ("arm_ik", "arm_ik.warmup"),
-            ("arm_dynamics", "arm_dynamics.warmup"))
+            ("arm_dynamics", "arm_dynamics.warmup"), ("arm_impedance", "arm_impedance.warmup"))
 
 
 def _warm(module: str) -> float:
@@ -28,9 +29,10 @@ def _warm(module: str) -> float:
 def _kernel_sets():
     from arm_dynamics.kernels.jit import kernel as dynamics_kernels
     from arm_ik.kernels.jit import kernel as ik_kernels
+    from arm_impedance.kernels.jit import kernel as impedance_kernels
     from arm_model.kernels.jit import kernel as model_kernels
 
-    return (model_kernels, ik_kernels, dynamics_kernels)
+    return (model_kernels, ik_kernels, dynamics_kernels, impedance_kernels)
 
 
 def missing() -> list[str]:

@@ -1,0 +1,17 @@
+"""Exception types of the impedance."""
+
+from __future__ import annotations
+
+
+class ImpedanceError(Exception):
+    """Base class of impedance failures (the caller reports them, never publishes NaN)."""
+
+
+class ImpedanceInputError(ImpedanceError):
+    """Postures, rates, activations or a lever twist the linearisation cannot use: wrong shape,
+    not finite, or activations outside [0, 1]."""
+
+
+class SingularLinearisationError(ImpedanceError):
+    """An instant whose bordered system is singular (the hand Jacobian lost rank, or the joint
+    matrix is singular on the Jacobian's null space), so the hand-level matrices do not exist."""
