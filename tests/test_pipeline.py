@@ -19,6 +19,7 @@ from conftest import bag_payloads, short_log
 
 HELPERS = Path(__file__).parent / "ros_helpers"
 PASSTHROUGH = "/test/passthrough"
+PAIRED = "/test/paired"
 
 
 @pytest.fixture
@@ -32,6 +33,19 @@ def extended(monkeypatch):
                              "args": ["passthrough_stage:PassThroughStage"],
                              "env": {"PYTHONPATH": path}})
     return PIPELINE.extended(entry)
+
+
+def _helper_entry(stage: str) -> StageEntry:
+    path = os.pathsep.join([str(HELPERS), os.environ.get("PYTHONPATH", "")]).rstrip(os.pathsep)
+    return StageEntry(stage, node={"module": "arm_pipeline.node", "args": [stage],
+                                   "env": {"PYTHONPATH": path}})
+
+
+@pytest.fixture
+def paired(monkeypatch):
+    """PIPELINE plus the paired-input stage of tests/ros_helpers (kinematics + joint states)."""
+    monkeypatch.syspath_prepend(str(HELPERS))
+    return PIPELINE.extended(_helper_entry("paired_stage:PairedStage"))
 
 
 def test_the_description_derives_topics_checks_and_errors(extended):
@@ -66,6 +80,35 @@ def test_settings_reach_only_the_stages_that_have_them(extended):
                                                  "trunk_pitch_deg": 10.0}
     assert passthrough.parameters_for(settings) == {}
     assert ik.build(settings).config.preset == "ectomorph"
+
+
+def test_a_paired_input_must_be_produced_earlier(paired, monkeypatch):
+    from paired_stage import PairedStage
+
+    assert paired.per_sample_topics()[-1] == PAIRED
+    assert PairedStage.input_topics() == ("/arm/joint_kinematics", "/arm/joint_states")
+
+    class Early(PairedStage):
+        paired_inputs = ("/arm/muscle_activations",)
+
+    monkeypatch.setattr("paired_stage.PairedStage", Early)
+    with pytest.raises(PipelineDescriptionError, match="reads /arm/muscle_activations"):
+        Pipeline((PIPELINE.entries[0], _helper_entry("paired_stage:PairedStage")))
+
+
+@pytest.mark.ros
+def test_a_stage_with_paired_inputs_runs_in_the_batch_and_the_live_path(paired, tmp_path):
+    """Every sample paired with its own stamp's joint states, live (arrival order of two
+    topics from one node) as in the batch path: the same bytes."""
+    log = short_log(tmp_path, 100)
+    batch = process(log, tmp_path / "batch", pipeline=paired)
+    n = batch.counts["/inceptor/collective"]
+    assert batch.counts[PAIRED] == n
+    b = bag_payloads(batch.output, paired.per_sample_topics())
+    assert b[PAIRED] == b["/arm/joint_kinematics"]
+    live = run(log, tmp_path / "live", rate=1000.0, pipeline=paired)
+    assert not live.problems, live.text()
+    assert bag_payloads(live.output, paired.per_sample_topics()) == b
 
 
 @pytest.mark.ros

@@ -136,7 +136,7 @@ def test_stage_node_keeps_the_middleware_queue_short_and_the_order(monkeypatch):
                                           qos.rclpy_profile(1000))
             seen: list[bytes] = []
             process = node._process
-            node._process = lambda data: (seen.append(data), process(data))
+            node._process = lambda topic, data: (seen.append(data), process(topic, data))
             assert _until(lambda: pub.get_subscription_count() == 1 and
                           node.pubs[TOPIC].get_subscription_count() == 1,
                           lambda: ex.spin_once(timeout_sec=0.05))
@@ -146,7 +146,7 @@ def test_stage_node_keeps_the_middleware_queue_short_and_the_order(monkeypatch):
                           lambda: time.sleep(0.01))
             assert node.take_input(limit=5) == 5
             assert len(node.backlog) == 25
-            node._on_input(payloads[30])  # the executor's message: after the backlog
+            node._on_input(node._queuers[0], payloads[30])  # the executor's: after the backlog
             for data in payloads[31:]:
                 pub.publish(data)
             assert _until(lambda: len(seen) == len(payloads),

@@ -99,9 +99,10 @@ class BatchPipeline:
             messages = [(self.pipeline.input_topic, data)]
             yield messages[0][0], stamp, data
             for stage in self.stages:
-                for topic, payload in [m for m in messages if m[0] == stage.input_topic]:
+                inputs = stage.input_topics()
+                for topic, payload in [m for m in messages if m[0] in inputs]:
                     try:
-                        outputs = stage.process(payload)
+                        outputs = stage.offer(topic, payload)
                     except stage.sample_errors() as exc:
                         yield DIAGNOSTICS, stamp, stage.error_report(exc)
                         raise ProcessingError(f"{src.path}: {stage.name}: sample at "

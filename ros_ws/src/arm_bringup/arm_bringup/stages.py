@@ -86,9 +86,10 @@ class Pipeline:
         produced = {self.input_topic}
         for entry in self.entries:
             st = entry.stage_type
-            if st.input_topic not in produced:
-                raise PipelineDescriptionError(
-                    f"stage '{st.name}' reads {st.input_topic}, which no earlier stage produces")
+            for topic in st.input_topics():
+                if topic not in produced:
+                    raise PipelineDescriptionError(
+                        f"stage '{st.name}' reads {topic}, which no earlier stage produces")
             produced.update(st.output_topics)
         names = [e.name for e in self.entries]
         if len(set(names)) != len(names):
@@ -114,7 +115,7 @@ class Pipeline:
         """The contract of a topic of this pipeline (shared, or declared by its stage)."""
         for entry in self.entries:
             st = entry.stage_type
-            if topic in (st.input_topic, *st.output_topics):
+            if topic in (*st.input_topics(), *st.output_topics):
                 return st.contract_of(topic)
         return topics.contract(topic)
 

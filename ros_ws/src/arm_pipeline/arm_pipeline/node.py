@@ -4,7 +4,8 @@
 
 - the stage's ``Config`` fields declared as ROS parameters (same names, types, defaults), plus
   ``queue_depth`` (KEEP_LAST depth of the input and every output, :mod:`arm_pipeline.qos`);
-- a raw (serialized) subscription to the input topic, waited on by a wait set of its own
+- a raw (serialized) subscription to the input topic (and to each paired input), waited on
+  by a wait set of its own
   (:class:`arm_rostools.pump.SubscriptionPump`: the executor's per-wake-up work, 40 % of a
   compute-free stage's time at 1 kHz, is left to the timers and services); every wake-up
   takes all that is queued into the node's own FIFO (:attr:`StageNode.backlog`: a long
@@ -76,26 +77,40 @@ class StageNode(Node):
         self.sent = dict.fromkeys(self.pubs, 0)
         self.failed: BaseException | None = None
         self._reported = 0
-        #: Input taken from the middleware, not processed yet (oldest first).
-        self.backlog: deque[bytes] = deque()
+        #: Input taken from the middleware, not processed yet (oldest first): (topic, bytes).
+        self.backlog: deque[tuple[str, bytes]] = deque()
         self.create_timer(self.PROGRESS_PERIOD, self._report_progress)
-        self.sub = self.create_subscription(self._message_type(stage_type.input_topic),
-                                            stage_type.input_topic, self._on_input, profile,
-                                            raw=True)
+        #: One raw subscription per input topic (the input topic's first), and the callables
+        #: that queue a message of each into the backlog.
+        self.subs = []
+        self._queuers = []
+        for topic in stage_type.input_topics():
+            queue = self._queuer(topic)
+            self._queuers.append(queue)
+            self.subs.append(self.create_subscription(
+                self._message_type(topic), topic,
+                lambda data, queue=queue: self._on_input(queue, data), profile, raw=True))
+        self.sub = self.subs[0]
         self.get_logger().info(f"{stage_type.name} ready: {self.stage.hardware_id}, "
                                f"queue depth {depth}")
 
     def _message_type(self, topic: str) -> type:
         return message_class(self.stage.contract_of(topic).type_name)
 
-    def _on_input(self, data: bytes) -> None:
+    def _queuer(self, topic: str):
+        append = self.backlog.append
+        return lambda data: append((topic, data))
+
+    def _on_input(self, queue, data: bytes) -> None:
         """Executor callback: the message joins the backlog, then :meth:`take_input`."""
-        self.backlog.append(data)
+        queue(data)
         self.take_input()
 
     def _take_queued(self) -> int:
-        """Move every input message queued in the middleware to :attr:`backlog` (in order)."""
-        return drain(self.sub, self.backlog.append, raw=True, limit=self.TAKE_LIMIT)
+        """Move every input message queued in the middleware to :attr:`backlog` (each topic
+        in order; a stage with paired inputs pairs them by stamp whatever the interleaving)."""
+        return sum(drain(sub, queue, raw=True, limit=self.TAKE_LIMIT)
+                   for sub, queue in zip(self.subs, self._queuers))
 
     def take_input(self, limit: int | None = None) -> int:
         """Take what the middleware holds, then process up to ``limit`` (default
@@ -118,7 +133,7 @@ class StageNode(Node):
         done = 0
         deadline = time.monotonic() + self.PROCESS_SLICE_S
         while backlog and done < limit and self.failed is None:
-            self._process(backlog.popleft())
+            self._process(*backlog.popleft())
             done += 1
             self._take_queued()
             if time.monotonic() >= deadline:
@@ -129,16 +144,17 @@ class StageNode(Node):
         """Serve the input from its own wait set, the rest through ``executor`` (which has
         this node), until a sample fails or the context is shut down."""
         pump = SubscriptionPump(executor, self.context)
-        pump.add(self.sub, self.take_input)
+        for sub in self.subs:
+            pump.add(sub, self.take_input)
         while self.context.ok() and self.failed is None:
             if not pump.spin_once(0.0 if self.backlog else 0.1) and self.backlog:
                 self.take_input()
 
-    def _process(self, data: bytes) -> None:
+    def _process(self, topic: str, data: bytes) -> None:
         if self.failed is not None:
             return
         try:
-            outputs = self.stage.process(data)
+            outputs = self.stage.offer(topic, data)
         except self._sample_errors as exc:
             self.failed = exc
             self._publish(DIAGNOSTICS, self.stage.error_report(exc))

@@ -14,6 +14,15 @@ stage does the same way:
 
 A stage's parameters are a dataclass (``Config``, derived from :class:`StageConfig`) whose
 fields become the node's ROS parameters, with the same names, types and defaults.
+
+**Paired inputs.** A stage may read, besides its input topic, ``paired_inputs``: topics with
+one message per sample *at the same stamps* (the outputs of earlier stages, e.g. the joint
+kinematics and the activations of one sample). :meth:`SampleStage.offer` takes the messages of
+all of them in any interleaving (each topic in stamp order, as its publisher sends it) and
+computes a sample as soon as every one of its parts has arrived, so the live node (which sees
+them in arrival order) and the batch path (which feeds them in production order) compute the
+same samples in the same order. A part that can never be completed (its stamp is older than a
+completed sample: a topic lost that sample) is discarded and counted (``samples_unpaired``).
 """
 
 from __future__ import annotations
@@ -125,7 +134,9 @@ class SampleStage(ABC):
     Class attributes:
         name: Node name (also the prefix of log lines), e.g. ``"arm_ik"``.
         diagnostic_name: ``DiagnosticStatus.name`` of its reports.
-        input_topic: The one topic it consumes.
+        input_topic: The topic whose samples it processes.
+        paired_inputs: Topics whose messages of the same stamp complete a sample (module
+            docstring; :meth:`decode_paired` decodes them); none by default.
         output_topics: The topics it may publish (each a pipeline contract).
         Config: Its parameter dataclass (a :class:`StageConfig`).
         errors: Exception types meaning "this sample cannot be processed" besides
@@ -138,13 +149,14 @@ class SampleStage(ABC):
     name: ClassVar[str]
     diagnostic_name: ClassVar[str]
     input_topic: ClassVar[str]
+    paired_inputs: ClassVar[tuple[str, ...]] = ()
     output_topics: ClassVar[tuple[str, ...]]
     Config: ClassVar[type] = StageConfig
     errors: ClassVar[tuple[type[BaseException], ...]] = ()
     contracts: ClassVar[tuple[TopicContract, ...]] = ()
 
     def __init__(self, config: StageConfig) -> None:
-        for topic in (self.input_topic, *self.output_topics):
+        for topic in (*self.input_topics(), *self.output_topics):
             self.contract_of(topic)  # every topic a stage touches has a contract
         self.config = config
         self.stats = StageStats()
@@ -153,6 +165,9 @@ class SampleStage(ABC):
         self._diagnostics_period_ns = int(round(config.diagnostics_period * 1e9))
         self._next_diagnostics: int | None = None
         self._current_ns = 0
+        #: Parts of samples waiting for the others: stamp -> {topic: decoded value}.
+        self._pending: dict[int, dict[str, Any]] = {}
+        self.unpaired = 0
 
     @classmethod
     def from_parameters(cls, **values: Any) -> "SampleStage":
@@ -171,6 +186,11 @@ class SampleStage(ABC):
         return topics.contract(topic)
 
     @classmethod
+    def input_topics(cls) -> tuple[str, ...]:
+        """The input topic, then the paired inputs."""
+        return (cls.input_topic, *cls.paired_inputs)
+
+    @classmethod
     def sample_errors(cls) -> tuple[type[BaseException], ...]:
         """Everything :meth:`process` raises for a sample it cannot process."""
         return (PipelineError, *cls.errors)
@@ -186,15 +206,67 @@ class SampleStage(ABC):
         """The ``(topic, message)`` outputs of one sample, in publishing order; a message may
         be given as its canonical CDR bytes already (the codecs' fast encoders)."""
 
+    def decode_paired(self, topic: str, data: bytes) -> tuple[int, Any]:
+        """``(stamp_ns, value)`` of a message of the paired input ``topic`` (stages with
+        paired inputs implement it; raise MessageContractError for a broken contract)."""
+        raise NotImplementedError(f"stage '{self.name}' declares paired inputs but does not "
+                                  "decode them")
+
     def process(self, data: bytes) -> Outputs:
         """Decode, compute and serialize one input message; periodic diagnostics appended.
+        (A stage with paired inputs: :meth:`offer` of the input topic.)
 
         Raises:
             One of :meth:`sample_errors`: nothing of that sample is returned;
             :meth:`error_report` gives the diagnostics to publish.
         """
+        if self.paired_inputs:
+            return self.offer(self.input_topic, data)
         self.stats.received += 1
         stamp_ns, sample = self.decode(data)
+        return self._complete(stamp_ns, sample)
+
+    def offer(self, topic: str, data: bytes) -> Outputs:
+        """One message of any of :meth:`input_topics`; the outputs of the sample it completes
+        (none while the sample's other parts are missing). For a stage with paired inputs,
+        :meth:`compute` gets ``(input sample, {paired topic: value})``.
+
+        Raises:
+            As :meth:`process`; also for a message of a topic the stage does not read.
+        """
+        if not self.paired_inputs:
+            if topic != self.input_topic:
+                raise MessageContractError(f"stage '{self.name}' does not read {topic}")
+            return self.process(data)
+        if topic == self.input_topic:
+            self.stats.received += 1
+            stamp_ns, value = self.decode(data)
+        elif topic in self.paired_inputs:
+            stamp_ns, value = self.decode_paired(topic, data)
+        else:
+            raise MessageContractError(f"stage '{self.name}' does not read {topic}")
+        parts = self._pending.setdefault(stamp_ns, {})
+        if topic in parts:
+            raise MessageContractError(f"{topic}: a second message at "
+                                       f"{stamp_ns * 1e-9:.6f} s")
+        parts[topic] = value
+        if len(parts) <= len(self.paired_inputs):
+            return []
+        del self._pending[stamp_ns]
+        # every topic arrives in stamp order, so a part older than this sample stays alone
+        stale = [t for t in self._pending if t < stamp_ns]
+        for t in stale:
+            del self._pending[t]
+        self.unpaired += len(stale)
+        primary = parts.pop(self.input_topic)
+        return self._complete(stamp_ns, (primary, parts))
+
+    @property
+    def pending(self) -> int:
+        """Samples of which some parts arrived and others not yet."""
+        return len(self._pending)
+
+    def _complete(self, stamp_ns: int, sample: Any) -> Outputs:
         self._current_ns = stamp_ns
         self._drops.observe(stamp_ns)
         self.stats.drops = self._drops.drops
@@ -214,13 +286,20 @@ class SampleStage(ABC):
 
     def values(self) -> dict[str, object]:
         """Key/value pairs of the diagnostics (extend with the stage's own)."""
-        return {"samples_received": self.stats.received, "samples_processed": self.stats.processed,
-                "samples_dropped": self.stats.drops}
+        out: dict[str, object] = {"samples_received": self.stats.received,
+                                  "samples_processed": self.stats.processed,
+                                  "samples_dropped": self.stats.drops}
+        if self.paired_inputs:
+            out["samples_unpaired"] = self.unpaired
+        return out
 
     def status(self) -> tuple[str, str]:
         """``(level, message)`` of a periodic report."""
         if self.stats.drops:
             return "WARN", f"{self.stats.drops} input samples missing"
+        if self.unpaired:
+            return "WARN", (f"{self.unpaired} samples missing a part on "
+                            f"{', '.join(self.input_topics())}")
         return "OK", "running"
 
     def report(self) -> bytes:
@@ -238,7 +317,10 @@ class SampleStage(ABC):
     def summary(self) -> str:
         """One line for the end of a run."""
         s = self.stats
-        return f"received {s.received}, processed {s.processed}, dropped {s.drops}"
+        text = f"received {s.received}, processed {s.processed}, dropped {s.drops}"
+        if self.paired_inputs:
+            text += f", unpaired {self.unpaired}, incomplete at the end {self.pending}"
+        return text
 
 
 __all__ = ["DropCounter", "MessageContractError", "Outputs", "SampleStage", "StageConfig",
