@@ -12,6 +12,8 @@
   <exec_depend>arm_model</exec_depend>
   <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <!-- daqp (the TLAM QP, arm_impedance.tlam) has no rosdep key: pip-installed, pinned in
+       requirements.txt -->
 
   <test_depend>python3-pytest</test_depend>
 
