@@ -46,6 +46,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from arm_model import ArmModel
+from arm_model.errors import ArmModelError
 
 from .errors import DynamicsInputError, OptimisationSettingsError
 from .kernels import daqp_c
@@ -269,13 +270,10 @@ class StaticOptimisation:
             status=info[:, 4].astype(np.int64))
 
     def _fields(self, base_acceleration, n: int) -> NDArray[np.float64]:
-        if base_acceleration is None:
-            return np.ascontiguousarray(np.broadcast_to(self._field, (n, 3)))
-        a = np.asarray(base_acceleration, dtype=float)
-        if a.shape not in ((3,), (n, 3)):
-            raise DynamicsInputError(f"base_acceleration must have shape (3,) or ({n}, 3), "
-                                     f"got {a.shape}")
-        return np.array([self.model.inertial_field(row) for row in np.broadcast_to(a, (n, 3))])
+        try:
+            return self.model.inertial_field(base_acceleration, rows=n)
+        except ArmModelError as exc:
+            raise DynamicsInputError(str(exc)) from None
 
 
 def _vector(value: ArrayLike, name: str) -> NDArray[np.float64]:

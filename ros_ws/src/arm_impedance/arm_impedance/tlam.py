@@ -59,7 +59,8 @@ from numpy.typing import ArrayLike, NDArray
 from arm_model import ArmModel
 
 from .errors import ImpedanceInputError, TorquelessModeInfeasibleError
-from .linearisation import ACTIVATION_TOLERANCE, JOINTS, MUSCLES, TWIST, Impedance, linearise
+from .linearisation import (ACTIVATION_TOLERANCE, JOINTS, MUSCLES, TWIST, Impedance, _vector,
+                            linearise)
 
 #: The default margin m of V b ≥ m: every muscle's activation grows by at least k.
 DEFAULT_MARGIN = 1.0
@@ -205,14 +206,6 @@ def _trace_ratio(matrices: NDArray[np.float64]) -> NDArray[np.float64]:
 def _diagonal_ratio(matrices: NDArray[np.float64]) -> NDArray[np.float64]:
     diagonal = np.diagonal(matrices, axis1=1, axis2=2)
     return diagonal / diagonal[0]
-
-
-def _vector(value: ArrayLike, size: int, what: str) -> NDArray[np.float64]:
-    arr = np.ascontiguousarray(value, dtype=float)
-    if arr.shape != (size,) or not np.all(np.isfinite(arr)):
-        raise ImpedanceInputError(f"{what} must be a finite ({size},) array, got shape "
-                                  f"{arr.shape}")
-    return arr
 
 
 # ------------------------------------------------------------------------------ API

@@ -368,11 +368,14 @@ class ArmModel:
         """Gravitational potential energy [J] (zero at the world origin)."""
         return float(kdyn.potential_energy(self.data, self.frames(q), self._gravity_r))
 
-    def inertial_field(self, base_acceleration: ArrayLike | None = None
+    def inertial_field(self, base_acceleration: ArrayLike | None = None, rows: int | None = None
                        ) -> NDArray[np.float64]:
         """The inertial field g - a_base [m/s^2] (3,) in the frame of :attr:`data` (the
         internal right-arm world), for a world-frame cockpit acceleration [m/s^2] (3,) or
-        none: what the compiled dynamics kernels take as ``field``."""
+        none: what the compiled dynamics kernels take as ``field``. With ``rows``: one field
+        per sample, (rows, 3), for an acceleration (3,) or (rows, 3) (contiguous)."""
+        if rows is not None:
+            return self._fields(base_acceleration, rows)
         return self._field(base_acceleration)
 
     def _field(self, base_acceleration) -> NDArray[np.float64]:
