@@ -29,6 +29,44 @@ def unreachable_cockpit(tmp_path: Path) -> Path:
     return far
 
 
+#: The IK trajectory recorded on the full shipped sample, every 50th sample (tests/data).
+IK_REFERENCE = ROOT / "tests" / "data" / "ik_reference" / "collective_pilot_sample.npz"
+#: The thesis' frozen instants (4.3.3): every 5 s from t = 2.5 s.
+FROZEN_FIRST_NS, FROZEN_PERIOD_NS = 2_500_000_000, 5_000_000_000
+#: Lever rotation axis per unit positive lever angle: -θ about +y (arm_ik.cockpit).
+LEVER_AXIS = (0.0, -1.0, 0.0)
+
+
+def lever_twists(model, cockpit, q):
+    """g = [ω × (p - pivot); ω] per unit lever rotation at the grip point p of each posture
+    (N, 7) -> (N, 6), written here from the lever's geometry (not the cockpit's code)."""
+    import numpy as np
+
+    axis = np.array(LEVER_AXIS)
+    grip = model.hand_pose(q)[0]
+    return np.hstack([np.cross(axis, grip - cockpit.pivot), np.tile(axis, (len(q), 1))])
+
+
+def frozen_instants():
+    """The collective pilot's left arm placed in the collective cockpit, and (t [s], q, q̇, a,
+    g) at the 12 frozen instants of the shipped sample (activations from the static
+    optimisation, g from :func:`lever_twists`)."""
+    import numpy as np
+
+    from arm_dynamics.optimisation import StaticOptimisation
+    from arm_ik.cockpit import load_cockpit
+    from arm_model import ArmModel
+
+    cockpit = load_cockpit("collective")
+    model = cockpit.place(ArmModel.preset("collective_pilot", "left"))
+    d = np.load(IK_REFERENCE)
+    rows = np.flatnonzero((d["stamp_ns"] - FROZEN_FIRST_NS) % FROZEN_PERIOD_NS == 0)
+    assert len(rows) == 12
+    q, qd, qdd = d["q"][rows], d["qd"][rows], d["qdd"][rows]
+    a = StaticOptimisation(model).solve_many(q, qd, qdd).activation
+    return model, (d["stamp_ns"][rows] * 1e-9, q, qd, a, lever_twists(model, cockpit, q))
+
+
 @contextmanager
 def ros_node(domain_id: int, monkeypatch, name: str = "test_node"):
     """An rclpy node and executor in this process, in their own context in ``domain_id`` with

@@ -1,8 +1,6 @@
 """The dynamics stage (arm_dynamics.stage): bytes in, bytes out, as the node and the batch
 path run it; its outputs decoded against the ROS-free core, and its bad-input contract."""
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 from rclpy.serialization import deserialize_message
@@ -19,12 +17,12 @@ from arm_pipeline.diagnostics import read_status
 from arm_pipeline.errors import MessageContractError, SampleTimeError, StageConfigError
 from arm_pipeline.markers import colours
 
-REFERENCE = Path(__file__).parent / "data" / "ik_reference" / "collective_pilot_sample.npz"
+from conftest import IK_REFERENCE
 
 
 @pytest.fixture(scope="module")
 def trajectory():
-    d = np.load(REFERENCE)
+    d = np.load(IK_REFERENCE)
     return d["stamp_ns"][:50], d["q"][:50], d["qd"][:50], d["qdd"][:50]
 
 
@@ -92,11 +90,7 @@ def test_markers_are_coloured_by_activation(trajectory):
 
 
 def report(data):
-    return read_status(deserialize_message(data, DiagnosticArray), st_name())
-
-
-def st_name():
-    return DynamicsStage.diagnostic_name
+    return read_status(deserialize_message(data, DiagnosticArray), DynamicsStage.diagnostic_name)
 
 
 @pytest.mark.parametrize("case, error, words", [

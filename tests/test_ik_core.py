@@ -11,8 +11,6 @@ which amplify rounding differences by 1/h = 1000 per level: qd agrees to ~1e-11 
 to ~1e-8 rad/s^2 on accelerations of order 1 rad/s^2.
 """
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
@@ -23,8 +21,7 @@ from arm_model import ArmModel
 from oracle import oracle_model
 from oracle.tracker import LeverIK as OracleLeverIK
 
-REFERENCE = Path(__file__).parent / "data" / "ik_reference" / "collective_pilot_sample.npz"
-SAMPLE = Path(__file__).parents[1] / "bags" / "liverpool_collective_sample.csv"
+from conftest import IK_REFERENCE, SAMPLE
 
 
 def _sine(n, h=1e-3, amp_deg=2.0, hz=0.5, start=0.0, cockpit_name="collective"):
@@ -97,7 +94,7 @@ def test_full_shipped_sample_equals_todays_trajectory():
     recorded trajectory at every 50th sample (and the last)."""
     from arm_bringup.inputs import read_collective
 
-    ref = np.load(REFERENCE)
+    ref = np.load(IK_REFERENCE)
     samples = [s for s, _ in read_collective(SAMPLE).messages]
     assert len(samples) == int(ref["samples"])
     cockpit = load_cockpit("collective")

@@ -5,52 +5,32 @@ against numpy, the transport, the lever's second-order model and the mirror of t
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from arm_dynamics.optimisation import StaticOptimisation
-from arm_ik.cockpit import load_cockpit
 from arm_impedance.errors import ImpedanceInputError, SingularLinearisationError
 from arm_impedance.linearisation import (HandImpedance, hand_matrix, linearise, transport)
 from arm_model import ArmModel, muscle_law
 from arm_model.model import MIRROR, MIRROR6
 
-REFERENCE = Path(__file__).parent / "data" / "ik_reference" / "collective_pilot_sample.npz"
-#: The thesis' frozen instants (4.3.3): every 5 s from t = 2.5 s.
-FIRST_NS, PERIOD_NS = 2_500_000_000, 5_000_000_000
-#: Lever rotation axis per unit positive lever angle: -θ about +y (arm_ik.cockpit).
-LEVER_AXIS = np.array([0.0, -1.0, 0.0])
+from conftest import frozen_instants
 
 
 @pytest.fixture(scope="module")
-def cockpit():
-    return load_cockpit("collective")
+def instants():
+    return frozen_instants()
 
 
 @pytest.fixture(scope="module")
-def model(cockpit):
-    return cockpit.place(ArmModel.preset("collective_pilot", "left"))
+def model(instants):
+    return instants[0]
 
 
 @pytest.fixture(scope="module")
-def frames(model, cockpit):
+def frames(instants):
     """(t, q, qd, a, g) at the 12 frozen instants of the shipped sample."""
-    d = np.load(REFERENCE)
-    rows = np.flatnonzero((d["stamp_ns"] - FIRST_NS) % PERIOD_NS == 0)
-    assert len(rows) == 12
-    q, qd, qdd = d["q"][rows], d["qd"][rows], d["qdd"][rows]
-    a = StaticOptimisation(model).solve_many(q, qd, qdd).activation
-    return d["stamp_ns"][rows] * 1e-9, q, qd, a, lever_twists(model, cockpit, q)
-
-
-def lever_twists(model, cockpit, q):
-    """g = [ω × (p - pivot); ω] per unit lever rotation at the grip point p of each posture."""
-    grip = model.hand_pose(q)[0]
-    return np.hstack([np.cross(LEVER_AXIS, grip - cockpit.pivot),
-                      np.tile(LEVER_AXIS, (len(q), 1))])
+    return instants[1]
 
 
 @pytest.fixture(scope="module")

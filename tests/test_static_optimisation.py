@@ -9,8 +9,6 @@ Frames: every 100th sample of the IK trajectory recorded on the full shipped sam
 (tests/data/ik_reference), i.e. real collective postures, rates and accelerations.
 """
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 from scipy.optimize import lsq_linear, minimize
@@ -20,7 +18,7 @@ from arm_dynamics.optimisation import (RESERVE_FALLBACK, RESERVES, SOLVED, Stati
 from arm_ik.cockpit import load_cockpit
 from arm_model import ArmModel
 
-REFERENCE = Path(__file__).parent / "data" / "ik_reference" / "collective_pilot_sample.npz"
+from conftest import IK_REFERENCE
 
 
 @pytest.fixture(scope="module")
@@ -30,7 +28,7 @@ def model():
 
 @pytest.fixture(scope="module")
 def frames():
-    d = np.load(REFERENCE)
+    d = np.load(IK_REFERENCE)
     return d["q"][::2], d["qd"][::2], d["qdd"][::2]
 
 

@@ -5,51 +5,36 @@ k_max), the impedance along it beside the thesis' claims, and bad input."""
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 from scipy.optimize import linprog, minimize
 
-from arm_dynamics.optimisation import StaticOptimisation
-from arm_ik.cockpit import load_cockpit
 from arm_impedance.errors import ImpedanceInputError, TorquelessModeInfeasibleError
 from arm_impedance.linearisation import linearise
 from arm_impedance.tlam import (activation_torque_matrix, modes_of,
                                 smallest_positive_combination, saturation_limit, sweep,
                                 torqueless_modes)
-from arm_model import ArmModel
 
-REFERENCE = Path(__file__).parent / "data" / "ik_reference" / "collective_pilot_sample.npz"
-#: The thesis' frozen instants (4.3.3): every 5 s from t = 2.5 s.
-FIRST_NS, PERIOD_NS = 2_500_000_000, 5_000_000_000
-#: Lever rotation axis per unit positive lever angle: -θ about +y (arm_ik.cockpit).
-LEVER_AXIS = np.array([0.0, -1.0, 0.0])
+from conftest import frozen_instants
+
 #: The instant of thesis Figs. 44-45.
 FIGURE_44_S = 27.5
 
 
 @pytest.fixture(scope="module")
-def cockpit():
-    return load_cockpit("collective")
+def instants():
+    return frozen_instants()
 
 
 @pytest.fixture(scope="module")
-def model(cockpit):
-    return cockpit.place(ArmModel.preset("collective_pilot", "left"))
+def model(instants):
+    return instants[0]
 
 
 @pytest.fixture(scope="module")
-def frames(model, cockpit):
+def frames(instants):
     """(t, q, qd, a_min, g) at the 12 frozen instants of the shipped sample."""
-    d = np.load(REFERENCE)
-    rows = np.flatnonzero((d["stamp_ns"] - FIRST_NS) % PERIOD_NS == 0)
-    assert len(rows) == 12
-    q, qd, qdd = d["q"][rows], d["qd"][rows], d["qdd"][rows]
-    a = StaticOptimisation(model).solve_many(q, qd, qdd).activation
-    grip = model.hand_pose(q)[0]
-    g = np.hstack([np.cross(LEVER_AXIS, grip - cockpit.pivot), np.tile(LEVER_AXIS, (len(q), 1))])
-    return d["stamp_ns"][rows] * 1e-9, q, qd, a, g
+    return instants[1]
 
 
 @pytest.fixture(scope="module")
