@@ -22,27 +22,15 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
-from pathlib import Path
 
 import numpy as np
 from scipy.optimize import minimize
 
-from arm_bringup.inputs import read_collective
-from arm_bringup.stages import PIPELINE, settings
-from arm_ik.stage import NOMINAL_GUESS, IKStage
-from arm_pipeline.codecs.kinematics import JointKinematics, encode
 from arm_dynamics.kernels import split as _k
 from arm_dynamics.optimisation import StaticOptimisation
+from arm_pipeline.codecs.kinematics import JointKinematics, encode
 
-ROOT = Path(__file__).resolve().parents[1]
-SAMPLE = ROOT / "bags" / "liverpool_collective_sample.csv"
-
-
-def _timed(fn) -> float:
-    start = time.perf_counter()
-    fn()
-    return time.perf_counter() - start
+from lever_trace import dynamics_stage, ik_trajectory, lever_trace, timed as _timed
 
 
 def _slsqp(b, d, w, start):
@@ -58,17 +46,10 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=10.0, help="seconds of log")
     parser.add_argument("--slsqp-frames", type=int, default=200, help="frames for SLSQP")
     args = parser.parse_args()
-    messages = read_collective(SAMPLE).messages
-    n = min(len(messages), int(args.seconds * 1000) + 1)
-    samples = [s for s, _ in messages[:n]]
-    t = np.array([s.stamp_ns for s in samples]) * 1e-9
-    angle, rate, acc = (np.array([getattr(s, k) for s in samples])
-                        for k in ("angle", "rate", "acceleration"))
-    ik_stage = IKStage()
-    ik = ik_stage.ik
-    ik.reset(ik.initial_posture(angle[0], NOMINAL_GUESS))
-    traj = ik.track(t, angle, rate, acc)
-    stage = next(e for e in PIPELINE.entries if e.name == "arm_dynamics").build(settings())
+    trace = lever_trace(args.seconds)
+    n, samples = len(trace), trace.samples
+    _, traj = ik_trajectory(trace)
+    stage = dynamics_stage()
     model = stage.model
     so = StaticOptimisation(model)
     so.solve_many(traj.q[:2], traj.qd[:2], traj.qdd[:2])  # load the kernels

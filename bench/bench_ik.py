@@ -21,26 +21,16 @@ import argparse
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
-import numpy as np
-
-from arm_bringup.inputs import read_collective
 from arm_ik.stage import NOMINAL_GUESS, IKStage
 from arm_ik.tracker import LeverIK
 
-ROOT = Path(__file__).resolve().parents[1]
-SAMPLE = ROOT / "bags" / "liverpool_collective_sample.csv"
+from lever_trace import ROOT, SAMPLE, lever_trace, timed as _timed
+
 sys.path.insert(0, str(ROOT / "tests"))
 from oracle import oracle_model  # noqa: E402  (the numpy reference)
 from oracle.tracker import LeverIK as ReferenceIK  # noqa: E402
-
-
-def _timed(fn) -> float:
-    start = time.perf_counter()
-    fn()
-    return time.perf_counter() - start
 
 
 def main() -> None:
@@ -50,13 +40,9 @@ def main() -> None:
                         help="seconds of log for the numpy reference")
     parser.add_argument("--no-process", action="store_true", help="skip `arm process`")
     args = parser.parse_args()
-    messages = read_collective(SAMPLE).messages
-    n = min(len(messages), int(args.seconds * 1000) + 1)
-    samples = [s for s, _ in messages[:n]]
-    payloads = [data for _, data in messages[:n]]
-    t = np.array([s.stamp_ns for s in samples]) * 1e-9
-    angle, rate, acc = (np.array([getattr(s, k) for s in samples])
-                        for k in ("angle", "rate", "acceleration"))
+    trace = lever_trace(args.seconds)
+    n, payloads = len(trace), trace.payloads
+    t, angle, rate, acc = trace.t, trace.angle, trace.rate, trace.acceleration
 
     stage = IKStage()
     model, cockpit = stage.model, stage.cockpit
@@ -86,7 +72,7 @@ def main() -> None:
     for name, value in rates.items():
         print(f"{name:<36} {value:>10.0f} {1e6 / value:>9.1f} {value / reference:>12.1f}")
     if not args.no_process:
-        total = len(messages)
+        total = trace.log_samples
         with tempfile.TemporaryDirectory() as tmp:
             arm = Path(sys.executable).with_name("arm")
             wall = _timed(lambda: subprocess.run(

@@ -18,25 +18,13 @@ Run: ``make bench`` or ``.venv/bin/python bench/bench_impedance.py [--seconds 5]
 from __future__ import annotations
 
 import argparse
-import time
-from pathlib import Path
 
 import numpy as np
 
-from arm_bringup.inputs import read_collective
-from arm_bringup.stages import PIPELINE, settings
 from arm_dynamics.optimisation import StaticOptimisation
-from arm_ik.stage import NOMINAL_GUESS, IKStage
 from arm_impedance.linearisation import linearise
 
-ROOT = Path(__file__).resolve().parents[1]
-SAMPLE = ROOT / "bags" / "liverpool_collective_sample.csv"
-
-
-def _timed(fn) -> float:
-    start = time.perf_counter()
-    fn()
-    return time.perf_counter() - start
+from lever_trace import dynamics_stage, ik_trajectory, lever_trace, timed as _timed
 
 
 def _reference(model, q, qd, a, g):
@@ -58,17 +46,11 @@ def main() -> None:
     parser.add_argument("--reference-instants", type=int, default=500,
                         help="instants for the numpy reference")
     args = parser.parse_args()
-    messages = read_collective(SAMPLE).messages
-    n = min(len(messages), int(args.seconds * 1000) + 1)
-    samples = [s for s, _ in messages[:n]]
-    t = np.array([s.stamp_ns for s in samples]) * 1e-9
-    angle, rate, acc = (np.array([getattr(s, k) for s in samples])
-                        for k in ("angle", "rate", "acceleration"))
-    ik_stage = IKStage()
-    ik, cockpit = ik_stage.ik, ik_stage.cockpit
-    ik.reset(ik.initial_posture(angle[0], NOMINAL_GUESS))
-    traj = ik.track(t, angle, rate, acc)
-    model = next(e for e in PIPELINE.entries if e.name == "arm_dynamics").build(settings()).model
+    trace = lever_trace(args.seconds)
+    n, angle = len(trace), trace.angle
+    ik_stage, traj = ik_trajectory(trace)
+    cockpit = ik_stage.cockpit
+    model = dynamics_stage().model
     a = StaticOptimisation(model).solve_many(traj.q, traj.qd, traj.qdd).activation
     a = np.clip(a, 0.0, 1.0)
     twist = np.array([cockpit.grip_twist(x, 1.0) for x in angle])  # per unit lever rate
