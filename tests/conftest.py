@@ -67,6 +67,29 @@ def frozen_instants():
     return model, (d["stamp_ns"][rows] * 1e-9, q, qd, a, lever_twists(model, cockpit, q))
 
 
+def run_study_cli(argv):
+    """``arm study ...`` in this process (the study subcommands' own parser): its exit code."""
+    import argparse
+
+    from arm_bringup.cli import study as cli_study
+
+    parser = argparse.ArgumentParser(prog="arm")
+    sub = parser.add_subparsers(dest="command", required=True)
+    cli_study.register(sub)
+    args = parser.parse_args(argv)
+    return args.func(args)
+
+
+def png_size(path: Path) -> tuple[int, int]:
+    """(width, height) of a PNG file, which must be whole (signature, IHDR first, IEND last)."""
+    import struct
+
+    data = path.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n", path
+    assert data[12:16] == b"IHDR" and data[-8:-4] == b"IEND", path
+    return struct.unpack(">II", data[16:24])
+
+
 @contextmanager
 def ros_node(domain_id: int, monkeypatch, name: str = "test_node"):
     """An rclpy node and executor in this process, in their own context in ``domain_id`` with

@@ -7,8 +7,6 @@ in ``arm_dynamics.max_moments``, so that a wrong entry there fails here.
 
 from __future__ import annotations
 
-import argparse
-import struct
 
 import numpy as np
 import pytest
@@ -16,6 +14,8 @@ import pytest
 from arm_model import ArmModel, UnknownPresetError, UnknownSideError
 from arm_dynamics import max_moments as mm
 from arm_bringup.reports.max_moments_plot import write_results
+
+from conftest import png_size, run_study_cli
 
 OMEGA = 0.12217  # rad/s, 7 deg/s (thesis 3.6.1)
 D = np.radians
@@ -267,30 +267,13 @@ def test_csv_round_trip(studies, tmp_path):
     assert not list((tmp_path / "out").glob(".*.tmp"))  # no temporary files left behind
 
 
-def _run_cli(argv):
-    from arm_bringup.cli import study as cli_study
-
-    parser = argparse.ArgumentParser(prog="arm")
-    sub = parser.add_subparsers(dest="command", required=True)
-    cli_study.register(sub)
-    args = parser.parse_args(argv)
-    return args.func(args)
-
-
-def _png_size(path):
-    data = path.read_bytes()
-    assert data[:8] == b"\x89PNG\r\n\x1a\n", path
-    assert data[12:16] == b"IHDR" and data[-8:-4] == b"IEND", path
-    return struct.unpack(">II", data[16:24])
-
-
 def test_cli_writes_csvs_pngs_and_prints_the_table(tmp_path, capsys):
     out = tmp_path / "mm"
-    assert _run_cli(["study", "max-moments", "--preset", "thesis_reference", "-o", str(out)]) == 0
+    assert run_study_cli(["study", "max-moments", "--preset", "thesis_reference", "-o", str(out)]) == 0
     pngs = sorted(out.glob("*.png"))
     assert [p.stem for p in pngs] == sorted(SWEEPS)
     for p in pngs:
-        w, h = _png_size(p)
+        w, h = png_size(p)
         assert w >= 400 and h >= 300
     assert len(list(out.glob("*.csv"))) == 7
     text = capsys.readouterr().out
@@ -317,12 +300,12 @@ def test_cli_writes_csvs_pngs_and_prints_the_table(tmp_path, capsys):
 def test_cli_bad_input_raises_model_errors_and_writes_nothing(tmp_path, argv, error):
     out = tmp_path / "mm"
     with pytest.raises(error):
-        _run_cli(["study", "max-moments", *argv, "-o", str(out)])
+        run_study_cli(["study", "max-moments", *argv, "-o", str(out)])
     assert not out.exists()
 
 
 def test_cli_requires_preset_and_output(tmp_path):
     with pytest.raises(SystemExit):
-        _run_cli(["study", "max-moments", "-o", str(tmp_path)])
+        run_study_cli(["study", "max-moments", "-o", str(tmp_path)])
     with pytest.raises(SystemExit):
-        _run_cli(["study", "max-moments", "--preset", "thesis_reference"])
+        run_study_cli(["study", "max-moments", "--preset", "thesis_reference"])

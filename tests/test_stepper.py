@@ -8,10 +8,8 @@ pose) and the cockpit (handlebar arc), not against themselves.
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import math
-import struct
 import subprocess
 import sys
 import time
@@ -26,6 +24,8 @@ from arm_dynamics.optimisation import RESERVES, SOLVED, STATUS_NAMES
 from arm_ik.cockpit import load_cockpit
 from arm_ik.errors import IKError
 from arm_ik.tracker import LeverIK
+
+from conftest import png_size, run_study_cli
 
 # thesis 3.6.2: "amplitude of 8 deg in both directions, and frequency of 1.25 Hz", grip 350 mm
 # in x, 100 mm in -y, z = 0 from the shoulder; 1200 mm bar hinged 1200 mm below the grip.
@@ -310,29 +310,14 @@ def test_csv_round_trip(study, tmp_path):
 
 
 # ----------------------------------------------------------------------------- the CLI
-def _run_cli(argv):
-    from arm_bringup.cli import study as cli_study
-
-    parser = argparse.ArgumentParser(prog="arm")
-    sub = parser.add_subparsers(dest="command", required=True)
-    cli_study.register(sub)
-    args = parser.parse_args(argv)
-    return args.func(args)
-
-
-def _png_size(path):
-    data = path.read_bytes()
-    assert data[:8] == b"\x89PNG\r\n\x1a\n", path
-    assert data[12:16] == b"IHDR" and data[-8:-4] == b"IEND", path
-    return struct.unpack(">II", data[16:24])
 
 
 def test_cli_prints_the_table_and_writes_csv_and_png(tmp_path, capsys, study):
     _, r = study
     out = tmp_path / "stepper"
-    assert _run_cli(["study", "stepper", "-o", str(out)]) == 0  # 0 whether the order holds
+    assert run_study_cli(["study", "stepper", "-o", str(out)]) == 0  # 0 whether the order holds
     assert sorted(p.name for p in out.iterdir()) == ["stepper.csv", "stepper.png"]
-    w, h = _png_size(out / "stepper.png")
+    w, h = png_size(out / "stepper.png")
     assert w >= 800 and h >= 600
     cols = st.read_csv(out / "stepper.csv")
     np.testing.assert_array_equal(cols["deltoid_anterior_activation"],
@@ -367,7 +352,7 @@ def test_cli_prints_the_table_and_writes_csv_and_png(tmp_path, capsys, study):
 
 def test_cli_max_moments_still_requires_its_preset(tmp_path):
     with pytest.raises(SystemExit):
-        _run_cli(["study", "max-moments", "-o", str(tmp_path)])
+        run_study_cli(["study", "max-moments", "-o", str(tmp_path)])
 
 
 def test_cli_failed_ik_is_one_line_and_exit_2(tmp_path, capsys):
@@ -380,7 +365,7 @@ def test_cli_failed_ik_is_one_line_and_exit_2(tmp_path, capsys):
     assert err.startswith("arm: error: ") and err.count("\n") == 1 and "reach" in err
     assert not out.exists()
     with pytest.raises(IKError):
-        _run_cli(["study", "stepper", "--amplitude-deg", "60", "-o", str(out)])
+        run_study_cli(["study", "stepper", "--amplitude-deg", "60", "-o", str(out)])
 
 
 @pytest.mark.parametrize("argv", [["--cycles", "1"], ["--frequency", "0"],
@@ -399,7 +384,7 @@ def test_cli_bad_preset_or_drive_raise_input_errors(tmp_path):
     from arm_bringup.cli.main import main
 
     with pytest.raises(UnknownPresetError):
-        _run_cli(["study", "stepper", "--preset", "nobody", "-o", str(tmp_path / "a")])
+        run_study_cli(["study", "stepper", "--preset", "nobody", "-o", str(tmp_path / "a")])
     assert main(["study", "stepper", "--frequency", "300", "-o", str(tmp_path / "b")]) == 2
     assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
 
