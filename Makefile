@@ -11,7 +11,7 @@ KERNELS := $(VENV)/.kernels
 KERNEL_SOURCES := $(wildcard ros_ws/src/*/*/kernels/*.py ros_ws/src/*/*/warmup.py)
 PACKAGES := $(sort $(dir $(wildcard ros_ws/src/*/setup.py)))
 
-.PHONY: setup run test test-fast bench clean
+.PHONY: setup run test test-fast lint bench clean
 
 setup: $(KERNELS)
 
@@ -43,6 +43,10 @@ run: $(KERNELS)
 
 test: $(KERNELS)
 	$(BIN)/python -m pytest
+
+# ruff over the sources, the tests and the benchmarks (rules: ruff.toml)
+lint: $(STAMP)
+	$(BIN)/ruff check ros_ws tests bench
 
 # the tier to run while you work: no ROS processes, no full-trace runs
 test-fast: $(KERNELS)
