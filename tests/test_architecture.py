@@ -5,6 +5,8 @@ harness, and every package.xml declares what its code imports."""
 from __future__ import annotations
 
 import ast
+import json
+import subprocess
 import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -122,3 +124,111 @@ def test_the_rule_catches_a_forbidden_import(tmp_path, monkeypatch):
     names = _imports(fake / "bad.py", "arm_ik")
     assert "arm_dynamics" in {n.split(".")[0] for n in names} and "arm_ik.stage" in names
     assert "arm_dynamics" not in ALLOWED["arm_ik"]
+
+
+# --------------------------------------------------------------------------- verbs call libraries
+
+#: The command line's packages: the only modules that define arguments (ros2bag's ``verb/``).
+CLI_PACKAGES = {("arm_rostools", "cli"), ("arm_bringup", "cli")}
+
+
+def _is_cli(name: str) -> bool:
+    """Whether a dotted name is argparse or one of the command line's modules."""
+    parts = name.split(".")
+    return parts[0] == "argparse" or tuple(parts[:2]) in CLI_PACKAGES
+
+
+def _is_program_entry(path: Path) -> bool:
+    """A module run as a program: ``python -m pkg`` (``__main__.py``) or a script module with a
+    top-level ``if __name__ == "__main__":`` block. Its command line is its own business."""
+    if path.name == "__main__.py":
+        return True
+    tree = ast.parse(path.read_text(), str(path))
+    return any(isinstance(node, ast.If) and isinstance(node.test, ast.Compare)
+               and isinstance(node.test.left, ast.Name) and node.test.left.id == "__name__"
+               for node in tree.body)
+
+
+def _argument_parsing_outside_the_cli(package: str) -> list[str]:
+    bad = []
+    for path in _modules(package):
+        inside = path.relative_to(SRC / package / package).parts
+        if (package, inside[0]) in CLI_PACKAGES or _is_program_entry(path):
+            continue
+        bad += [f"{path.relative_to(SRC)} imports {name}"
+                for name in sorted(_imports(path, package)) if _is_cli(name)]
+    return bad
+
+
+@pytest.mark.parametrize("package", PACKAGES)
+def test_only_the_cli_parses_arguments(package):
+    """Verbs call libraries, never the reverse: a library module (a node, a tool) takes plain
+    values; argparse and the cli modules are imported only in ``cli/`` and by program entries
+    (``python -m`` modules, which hand their command line to the cli)."""
+    bad = _argument_parsing_outside_the_cli(package)
+    assert not bad, "argument parsing outside the cli:\n" + "\n".join(bad)
+
+
+def test_the_cli_rule_catches_a_node_that_parses_arguments(tmp_path, monkeypatch):
+    """The checker itself: a node module importing argparse or a cli module is reported, the
+    package's ``__main__`` handing over to the cli is not."""
+    fake = tmp_path / "arm_rostools" / "arm_rostools"
+    (fake / "record").mkdir(parents=True)
+    (fake / "cli").mkdir()
+    (fake / "record" / "node.py").write_text(
+        "import argparse\n\ndef main():\n    from ..cli.record import add_record_arguments\n")
+    (fake / "record" / "__main__.py").write_text("from ..cli.record import main\nmain()\n")
+    (fake / "cli" / "record.py").write_text("import argparse\n")
+    monkeypatch.setattr(sys.modules[__name__], "SRC", tmp_path)
+    assert _argument_parsing_outside_the_cli("arm_rostools") == [
+        "arm_rostools/arm_rostools/record/node.py imports argparse",
+        "arm_rostools/arm_rostools/record/node.py imports arm_rostools.cli.record",
+        "arm_rostools/arm_rostools/record/node.py imports arm_rostools.cli.record."
+        "add_record_arguments"]
+
+
+# --------------------------------------------------------------------------- a light parser
+
+#: What building the ``arm`` parser must not import: a verb imports them when it runs.
+HEAVY_MODULES = ("rclpy", "matplotlib", "mcap")
+
+
+#: Run in a fresh interpreter: build the whole ``arm`` parser and format its help (what ``arm
+#: --help`` and every verb's start pay), noting for each heavy module the chain of our source
+#: files on the stack when it was first imported (the one after ``cli/main.py`` is the verb to
+#: fix). Prints JSON.
+_PARSER_PROBE = """
+import json, sys, traceback
+heavy, culprit = set(sys.argv[1:]), {}
+
+def on_import(event, args):
+    top = args[0].split(".")[0] if event == "import" else None
+    if top in heavy and top not in culprit:
+        ours = [f.filename.split("/ros_ws/src/")[1] for f in traceback.extract_stack()
+                if "/ros_ws/src/" in f.filename]
+        culprit[top] = " -> ".join(dict.fromkeys(ours)) or "?"
+
+sys.addaudithook(on_import)
+from arm_bringup.cli.main import build_parser
+build_parser().format_help()
+print(json.dumps({m: culprit.get(m, "?") for m in heavy if m in sys.modules}))
+"""
+
+
+@pytest.fixture(scope="module")
+def parser_imports() -> dict[str, str]:
+    """``{heavy module: the chain of our files that imported it}`` for every heavy module
+    that building the ``arm`` parser imports."""
+    done = subprocess.run([sys.executable, "-c", _PARSER_PROBE, *HEAVY_MODULES],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    return json.loads(done.stdout)
+
+
+@pytest.mark.parametrize("module", HEAVY_MODULES)
+def test_building_the_arm_parser_imports_nothing_heavy(parser_imports, module):
+    """``arm --help`` and every ``arm`` subprocess start without rclpy and the numeric stack:
+    a verb module imports them in its handler, not at module level."""
+    assert module not in parser_imports, (
+        f"building the arm parser imports {module} ({parser_imports[module]}): import it "
+        "inside the verb's handler")

@@ -1,7 +1,8 @@
-"""The recorder: topic selection without ROS (the pure topic filter), then the node in its own
-process: all N numbered messages in the bag after SIGINT or SIGTERM, kill -9 recoverable by
-reindex, topic selection (list, regex, --all) with the publishers' offered QoS stored, and
-sim-time logging. Every run has its own ROS domain."""
+"""The recorder node in its own process: all N numbered messages in the bag after SIGINT or
+SIGTERM, kill -9 recoverable by reindex, topic selection (list, regex, --all) with the
+publishers' offered QoS stored, and sim-time logging; its command line (arm_rostools.cli.record).
+Every run has its own ROS domain. The selection itself (arm_rostools.graph_query, shared with
+the bridge and the inspection commands) is tested without ROS in test_graph_query.py."""
 
 from __future__ import annotations
 
@@ -20,61 +21,7 @@ from std_msgs.msg import Float64MultiArray
 
 from arm_rostools.bags import BagReader, reindex, verify
 from arm_rostools.cdr import serialize
-from arm_rostools.record.topic_filter import TopicFilter, TopicSelectionError, is_hidden, qualify
 from arm_rostools.ros_env import DomainLease, ros_environment
-
-
-# --------------------------------------------------------------------------- topic filter (pure)
-
-def test_filter_explicit_list_is_qualified_and_exact():
-    f = TopicFilter.create(["arm/joint_states", "/diagnostics"])
-    assert f.topics == ("/arm/joint_states", "/diagnostics")
-    assert f.selects("/arm/joint_states") and f.selects("/diagnostics")
-    assert not f.selects("/arm/joint_states_extra") and not f.selects("/arm")
-    assert qualify("a/b") == "/a/b" and qualify("/a/b") == "/a/b"
-
-
-def test_filter_regex_matches_the_whole_name():
-    f = TopicFilter.create(regex="/arm/.*_states")
-    assert f.selects("/arm/joint_states")
-    assert not f.selects("/x/arm/joint_states")     # fullmatch: not a search
-    assert not f.selects("/arm/joint_states/raw")
-    assert TopicFilter.create(regex="arm").selects("arm") and \
-        not TopicFilter.create(regex="arm").selects("/arm")
-
-
-def test_filter_all_skips_hidden_topics_unless_included():
-    f = TopicFilter.create(all_topics=True)
-    assert f.selects("/arm/joint_states") and f.selects("/rosout")
-    assert not f.selects("/t/c/_hidden") and not f.selects("/_internal/x")
-    assert TopicFilter.create(all_topics=True, include_hidden=True).selects("/t/c/_hidden")
-    assert is_hidden("/a/_b/c") and not is_hidden("/a/b_c") and not is_hidden("/")
-
-
-def test_filter_hidden_only_affects_all():
-    # as before the split: an explicit name or a regex match records a hidden topic
-    assert TopicFilter.create(["/t/_hidden"]).selects("/t/_hidden")
-    assert TopicFilter.create(regex="/t/.*").selects("/t/_hidden")
-
-
-def test_filter_exclude_wins_over_list_regex_and_all():
-    f = TopicFilter.create(["/a/keep", "/a/drop"], regex="/b/.*", all_topics=True,
-                           exclude_regex=".*/drop")
-    assert f.selects("/a/keep") and f.selects("/b/x") and f.selects("/c")
-    assert not f.selects("/a/drop") and not f.selects("/b/drop") and not f.selects("/c/drop")
-    # exclude is a whole-name match too
-    assert TopicFilter.create(all_topics=True, exclude_regex="drop").selects("/drop")
-
-
-def test_filter_without_a_selection_or_with_a_bad_regex_is_a_one_line_error():
-    for kwargs, needle in (({}, "nothing to record"), ({"regex": "("}, "invalid topic regex"),
-                           ({"all_topics": True, "exclude_regex": "["}, "invalid topic regex")):
-        with pytest.raises(TopicSelectionError) as err:
-            TopicFilter.create(**kwargs)
-        assert needle in str(err.value) and "\n" not in str(err.value)
-    with pytest.raises(TopicSelectionError):
-        TopicFilter.create(regex="")                 # an empty regex selects nothing
-
 
 # --------------------------------------------------------------------------- the node (processes)
 

@@ -5,14 +5,15 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import numpy as np
-
-from arm_model import ArmModel
-from arm_model.model import BODY_NAMES
+# numpy and the model (numba, scipy) are imported by the handlers: building the `arm` parser
+# must not pay for them
+if TYPE_CHECKING:
+    from arm_model import ArmModel
 
 #: The arm hanging alongside the body (thesis 3.6.1.1): q2 = +90 deg, everything else 0.
-HANGING = np.radians([0.0, 90.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+HANGING_DEG = (0.0, 90.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
 def _add_model_args(p: argparse.ArgumentParser) -> None:
@@ -49,6 +50,10 @@ def register(subparsers) -> None:
 
 def describe(model: ArmModel) -> str:
     """Human-readable summary of a model: bodies, joints, muscles (l/L0 in two postures)."""
+    import numpy as np
+
+    from arm_model.model import BODY_NAMES
+
     p = model.params
     preset = p.preset
     lines = [
@@ -78,7 +83,7 @@ def describe(model: ArmModel) -> str:
         lines.append(f"  {i + 1:>2} {name:<27} {lo:>6.0f} .. {hi:<5.0f}  "
                      f"{p.joints.positive[i]} / {p.joints.axes[i]}")
     ref = model.muscle_lengths(np.zeros(7)) / model.optimal_lengths
-    hang = model.muscle_lengths(HANGING) / model.optimal_lengths
+    hang = model.muscle_lengths(np.radians(HANGING_DEG)) / model.optimal_lengths
     lines += ["", "Muscles (thesis Tables 5-6 order; l/L0 at q = 0 and with the arm hanging, "
                   "q2 = +90 deg)",
               f"  {'#':>2} {'name':<31} {'origin -> insertion':<19} {'L0 mm':>7} {'F0 N':>8}"
@@ -91,6 +96,8 @@ def describe(model: ArmModel) -> str:
 
 
 def cmd_model_info(args: argparse.Namespace) -> int:
+    from arm_model import ArmModel
+
     print(describe(ArmModel.preset(args.preset, args.side, data_dir=args.model_data)))
     return 0
 
@@ -101,6 +108,7 @@ def initial_posture(preset: str, cockpit_name: str, percent: float = 0.0,
     from arm_ik.cockpit import load_cockpit
     from arm_ik.stage import NOMINAL_GUESS
     from arm_ik.tracker import LeverIK
+    from arm_model import ArmModel
 
     cockpit = load_cockpit(cockpit_name)
     model = ArmModel.preset(preset, cockpit.side, data_dir=data_dir)
@@ -111,6 +119,8 @@ def initial_posture(preset: str, cockpit_name: str, percent: float = 0.0,
 
 
 def describe_posture(model: ArmModel, cockpit, q, percent: float) -> str:
+    import numpy as np
+
     grip, _ = model.hand_pose(q)
     lines = [f"Posture of {model.name} ({model.side} arm) holding the {cockpit.name} grip at "
              f"{percent:+g} % of travel (lever {np.degrees(cockpit.angle_from_percent(percent)):.2f}"
@@ -137,6 +147,8 @@ def cmd_model_posture(args: argparse.Namespace) -> int:
 
 
 def cmd_urdf(args: argparse.Namespace) -> int:
+    from arm_model import ArmModel
+
     text = ArmModel.preset(args.preset, args.side, data_dir=args.model_data).to_urdf()
     if args.output is None:
         sys.stdout.write(text)

@@ -14,15 +14,31 @@ behaviour (format, validation order, pre-processing, filtering at the edges) is 
 
 from __future__ import annotations
 
-from .columns import (AIRFRAME_Z_COLUMN, COLLECTIVE_COLUMNS, FIELDS, TIME_COLUMNS,
-                      check_columns, parse_column_spec)
-from .formats import LOG_SUFFIXES, is_log_file, read_log
-from .validation import (DEFAULT_MAX_GAP_S, DEFAULT_RANGE_MARGIN_DEG, LEVER_TRAVEL_DEG,
-                         REFERENCE_DEG, RawLog, deg_to_percent, percent_to_deg)
-from .filters import (CUTOFF_HZ, DEFAULT_RATE_HZ, EDGE_PAD_S, FILTER_ORDER,
-                      CausalCollectiveFilter, CausalLowPass, butterworth_gain, butterworth_sos,
-                      resample_uniform)
-from .trace import CollectiveTrace, import_log, preprocess
+import importlib
+from typing import Any
+
+from .columns import (
+    AIRFRAME_Z_COLUMN,
+    COLLECTIVE_COLUMNS,
+    FIELDS,
+    TIME_COLUMNS,
+    check_columns,
+    parse_column_spec,
+)
+
+#: The other modules' names, imported on first use (module ``__getattr__``): the readers and
+#: filters import numpy and scipy, which a command line that only names the columns (``arm
+#: process --help``) must not pay for.
+_LAZY = {
+    **dict.fromkeys(("LOG_SUFFIXES", "is_log_file", "read_log"), "formats"),
+    **dict.fromkeys(("DEFAULT_MAX_GAP_S", "DEFAULT_RANGE_MARGIN_DEG", "LEVER_TRAVEL_DEG",
+                     "REFERENCE_DEG", "RawLog", "deg_to_percent", "percent_to_deg"),
+                    "validation"),
+    **dict.fromkeys(("CUTOFF_HZ", "DEFAULT_RATE_HZ", "EDGE_PAD_S", "FILTER_ORDER",
+                     "CausalCollectiveFilter", "CausalLowPass", "butterworth_gain",
+                     "butterworth_sos", "resample_uniform"), "filters"),
+    **dict.fromkeys(("CollectiveTrace", "import_log", "preprocess"), "trace"),
+}
 
 __all__ = [
     "AIRFRAME_Z_COLUMN", "COLLECTIVE_COLUMNS", "CUTOFF_HZ", "DEFAULT_MAX_GAP_S",
@@ -33,3 +49,9 @@ __all__ = [
     "is_log_file", "parse_column_spec", "percent_to_deg", "preprocess", "read_log",
     "resample_uniform",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        return getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

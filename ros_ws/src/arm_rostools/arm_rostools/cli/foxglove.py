@@ -1,11 +1,13 @@
 """``arm foxglove``: serve topics live to Foxglove or Lichtblick (Foxglove WebSocket protocol).
 
-``cli.py`` calls :func:`register` with its sub-parsers; the handler is stored as ``func``
-(``args.func(args) -> int``). The same arguments make ``python -m arm_rostools.foxglove``
-(:func:`arm_rostools.foxglove.node.main`). A front end that knows a default topic list (the
-``arm`` command: the pipeline's topics and types) passes it as ``default_topics``; this package
-knows no pipeline. Bad input (a port in use, a malformed topic or type) raises
-:class:`~arm_rostools.foxglove.bridge.BridgeError` or another
+The verb owns the bridge's command line and calls the library,
+:func:`arm_rostools.foxglove.node.serve`, with plain values. ``cli.py`` calls :func:`register`
+with its sub-parsers; the handler is stored as ``func`` (``args.func(args) -> int``).
+:func:`main` is the same command on its own, ``python -m arm_rostools.foxglove`` (the bridge
+node of a graph, :func:`arm_rostools.foxglove.node_launch`). A front end that knows a default
+topic list (the ``arm`` command: the pipeline's topics and types) passes it as
+``default_topics``; this package knows no pipeline. Bad input (a port in use, a malformed
+topic or type) raises :class:`~arm_rostools.foxglove.bridge.BridgeError` or another
 :class:`~arm_rostools.errors.RosToolsError` (one line; the front end exits 2). rclpy is
 imported only when the bridge starts. Behaviour: ``docs/rostools/foxglove.md``.
 """
@@ -13,9 +15,18 @@ imported only when the bridge starts. Behaviour: ``docs/rostools/foxglove.md``.
 from __future__ import annotations
 
 import argparse
-from collections.abc import Callable, Iterable
+import sys
+from collections.abc import Callable, Iterable, Sequence
 
-from ..foxglove.bridge import DEFAULT_HOST, DEFAULT_PORT, TopicSpec, check_port, parse_topic_spec
+from ..errors import RosToolsError
+from ..foxglove.bridge import (
+    DEFAULT_HOST,
+    DEFAULT_NODE_NAME,
+    DEFAULT_PORT,
+    TopicSpec,
+    check_port,
+    parse_topic_spec,
+)
 
 #: ``() -> [(topic, type), ...]``: the topics served when none is given (evaluated at run time,
 #: so building the parser stays cheap).
@@ -90,3 +101,24 @@ def register(subparsers, *, default_topics: DefaultTopics | None = None,
     add_foxglove_arguments(fox, default_help=(f"; default: {default_name}" if default_name
                                               else ""))
     fox.set_defaults(func=lambda args: run_foxglove_args(args, default_topics=default_topics))
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """The bridge on its own: ``python -m arm_rostools.foxglove [TOPIC[:TYPE] ...] [--all]
+    [--port P] [--host H] [--ros-args ...]`` (``argv`` None: ``sys.argv``, program name
+    first). What follows ``--ros-args`` goes to rclpy (node name, remappings). Exit codes: 0
+    stopped by SIGINT/SIGTERM, 2 bad input (one line on stderr: a port in use, a bad topic or
+    type)."""
+    argv = list(sys.argv if argv is None else argv)
+    user = argv[1:argv.index("--ros-args")] if "--ros-args" in argv else argv[1:]
+    parser = argparse.ArgumentParser(
+        prog=DEFAULT_NODE_NAME,
+        description="Serve ROS topics live over the Foxglove WebSocket protocol (ros2msg "
+                    "schemas, CDR payloads as received) until SIGINT/SIGTERM.")
+    add_foxglove_arguments(parser)
+    args = parser.parse_args(user)
+    try:
+        return run_foxglove_args(args, ros_args=argv)
+    except RosToolsError as exc:
+        print(f"{DEFAULT_NODE_NAME}: error: {exc}", file=sys.stderr, flush=True)
+        return 2

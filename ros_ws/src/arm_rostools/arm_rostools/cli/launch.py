@@ -14,7 +14,6 @@ import argparse
 import sys
 
 from ..errors import RosToolsError
-from ..launch import EXIT_INTERRUPTED, Graph, launch
 from . import args as argtypes
 
 #: Exit status for bad input (a bad graph file, a bad option), as argparse uses.
@@ -48,6 +47,9 @@ def register(subparsers) -> None:
 
 
 def cmd_launch(args: argparse.Namespace) -> int:
+    """Start the graph file's nodes and supervise them until one dies or Ctrl-C."""
+    from ..launch import Graph, launch  # the launcher: yaml, entry points; not for --help
+
     graph = Graph.from_yaml(args.graph)  # GraphError (one line, file named) before any start
     return launch(graph, domain_id=args.domain_id, sigint_timeout=args.sigint_timeout,
                   sigterm_timeout=args.sigterm_timeout)
@@ -72,4 +74,6 @@ def main(argv: list[str] | None = None, *, prog: str = "arm launch") -> int:
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
+        from ..launch import EXIT_INTERRUPTED
+
         return EXIT_INTERRUPTED

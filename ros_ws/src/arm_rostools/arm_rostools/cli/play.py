@@ -15,12 +15,12 @@ import argparse
 import sys
 from pathlib import Path
 
+from ..play.defaults import DEFAULT_CLOCK_HZ, DEFAULT_NODE_NAME  # not the node: no rclpy
 from . import args as argtypes
 
 
 def register(subparsers) -> None:
-    from ..play.node import DEFAULT_CLOCK_HZ, DEFAULT_NODE_NAME
-
+    """Add ``play`` to an argparse sub-parsers object."""
     p = subparsers.add_parser(
         "play", help="play a bag or a collective log (like `ros2 bag play`)",
         description="Publish the recorded messages of a bag directory, a bare .mcap file or a "

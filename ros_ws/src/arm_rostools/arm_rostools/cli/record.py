@@ -1,8 +1,10 @@
 """``arm record``: record topics to a rosbag2-compatible MCAP bag, like ``ros2 bag record``.
 
-``cli.py`` calls :func:`register` with its sub-parsers; the handler is stored as ``func``
-(``args.func(args) -> int``). The same arguments make the ``arm_recorder`` console script
-(:func:`arm_rostools.record.node.main`). Bad input raises
+The verb owns the recorder's command line and calls the library,
+:func:`arm_rostools.record.node.record`, with plain values. ``cli.py`` calls :func:`register`
+with its sub-parsers; the handler is stored as ``func`` (``args.func(args) -> int``).
+:func:`main` is the same command on its own: the ``arm_recorder`` console script and ``python
+-m arm_rostools.record`` (the recorder node of a graph). Bad input raises
 :class:`~arm_rostools.bags.BagError` (one line naming the bag directory and the problem; the
 front end prints it and exits 2). rclpy is imported only when a recording starts, so building
 the ``arm`` parser stays fast. Behaviour: ``docs/rostools/recorder.md``.
@@ -11,13 +13,20 @@ the ``arm`` parser stays fast. Behaviour: ``docs/rostools/recorder.md``.
 from __future__ import annotations
 
 import argparse
+import sys
+from collections.abc import Sequence
 
 from ..bags import BagError
 from ..bags.mcap_io import DEFAULT_CHUNK_SIZE
 
+#: The program name of the recorder on its own (its errors start with it).
+PROG = "arm_recorder"
+DESCRIPTION = "Record topics to a rosbag2 (Jazzy) MCAP bag directory until SIGINT/SIGTERM."
+
 
 def add_record_arguments(parser: argparse.ArgumentParser) -> None:
-    """The recorder's arguments (``arm record`` and ``arm_recorder``)."""
+    """The recorder's arguments (``arm record``, ``arm_recorder``, ``python -m
+    arm_rostools.record``)."""
     parser.add_argument("topics", nargs="*", metavar="TOPIC", help="topics to record")
     parser.add_argument("-a", "--all", action="store_true", dest="all_topics",
                         help="record every topic (the graph is polled; new topics are added)")
@@ -49,14 +58,7 @@ def add_record_arguments(parser: argparse.ArgumentParser) -> None:
 def run_record_args(args: argparse.Namespace, exit_process: bool = False) -> int:
     """Record with parsed :func:`add_record_arguments` until SIGINT/SIGTERM; returns 0
     (``exit_process``: see :func:`arm_rostools.record.node.record`)."""
-    custom = {}
-    if args.custom_data_file:
-        custom.update(_custom_data_file(args.output, args.custom_data_file))
-    for item in args.custom_data:
-        key, sep, value = item.partition("=")
-        if not sep or not key:
-            raise BagError(args.output, f"--custom-data '{item}' is not KEY=VALUE")
-        custom[key] = value
+    custom = custom_metadata(args.output, args.custom_data_file, args.custom_data)
     from ..record.node import record  # imports rclpy
 
     record(args.output, topics=args.topics, regex=args.regex, all_topics=args.all_topics,
@@ -65,6 +67,18 @@ def run_record_args(args: argparse.Namespace, exit_process: bool = False) -> int
            exclude_regex=args.exclude_regex, include_hidden=args.include_hidden_topics,
            custom_metadata=custom, exit_process=exit_process)
     return 0
+
+
+def custom_metadata(output: str, path: str | None, items: Sequence[str]) -> dict[str, str]:
+    """The bag's custom_data: the entries of the YAML file ``path`` (if any), then the
+    ``KEY=VALUE`` ``items``, which override them. Refusals are :class:`BagError` (one line)."""
+    custom = _custom_data_file(output, path) if path else {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise BagError(output, f"--custom-data '{item}' is not KEY=VALUE")
+        custom[key] = value
+    return custom
 
 
 def _custom_data_file(output: str, path: str) -> dict[str, str]:
@@ -85,6 +99,21 @@ def register(subparsers) -> None:
     """Add ``record`` to an argparse sub-parsers object."""
     rec = subparsers.add_parser(
         "record", help="record topics to a rosbag2-compatible MCAP bag (like ros2 bag record)",
-        description="Record topics to a rosbag2 (Jazzy) MCAP bag directory until SIGINT/SIGTERM.")
+        description=DESCRIPTION)
     add_record_arguments(rec)
     rec.set_defaults(func=run_record_args)
+
+
+def main(argv: Sequence[str] | None = None, *, exit_process: bool = False) -> int:
+    """The recorder on its own: ``arm_recorder [TOPICS...] [--all] [--regex R] -o DIR ...``
+    (``argv`` None: ``sys.argv[1:]``). Bad input is one line ``arm_recorder: error: ...`` and
+    exit status 2 (``exit_process``: see :func:`arm_rostools.record.node.record`)."""
+    parser = argparse.ArgumentParser(prog=PROG, description=DESCRIPTION[:-1]
+                                     + ", like `ros2 bag record`.")
+    add_record_arguments(parser)
+    args = parser.parse_args(argv)
+    try:
+        return run_record_args(args, exit_process=exit_process)
+    except BagError as exc:
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        return 2

@@ -4,7 +4,8 @@
   with the bag writer's ``ros2msg`` schema), :class:`TopicSpec`, :func:`parse_topic_spec`; no
   rclpy;
 - :mod:`.node`: :class:`BridgeNode` (the rclpy node: discovery, raw subscriptions while a
-  client watches), :func:`serve` and :func:`main` (``python -m arm_rostools.foxglove``).
+  client watches) and :func:`serve`, the library call behind ``arm foxglove`` and ``python -m
+  arm_rostools.foxglove`` (their arguments: :mod:`arm_rostools.cli.foxglove`).
 
 :func:`node_launch` is the :class:`arm_rostools.launch.NodeSpec` of a bridge as one more node of
 a graph (``arm run --foxglove``). The node's names are imported on first use (module
@@ -16,17 +17,27 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping
 from typing import Any
 
-from .bridge import (DEFAULT_HOST, DEFAULT_PORT, BridgeError, FoxgloveBridge, TopicSpec,
-                     channel_schema, check_port, parse_topic_spec)
+from .bridge import (
+    DEFAULT_HOST,
+    DEFAULT_NODE_NAME,
+    DEFAULT_PORT,
+    BridgeError,
+    FoxgloveBridge,
+    TopicSpec,
+    channel_schema,
+    check_port,
+    parse_topic_spec,
+)
 
 #: Names of :mod:`.node` (imports rclpy), resolved by :func:`__getattr__`.
-_NODE_NAMES = ("BridgeNode", "main", "serve")
+_NODE_NAMES = ("BridgeNode", "serve")
 
 #: The module a graph runs (``python -m``).
 MODULE = "arm_rostools.foxglove"
 
-__all__ = ["BridgeError", "DEFAULT_HOST", "DEFAULT_PORT", "FoxgloveBridge", "MODULE",
-           "TopicSpec", "channel_schema", "node_launch", "parse_topic_spec", *_NODE_NAMES]
+__all__ = ["BridgeError", "DEFAULT_HOST", "DEFAULT_NODE_NAME", "DEFAULT_PORT", "FoxgloveBridge",
+           "MODULE", "TopicSpec", "channel_schema", "node_launch", "parse_topic_spec",
+           *_NODE_NAMES]
 
 
 def node_launch(topics: Mapping[str, str] | Iterable[tuple[str, str] | str] = (), *,

@@ -1,8 +1,8 @@
 """``python -m arm_rostools.foxglove [TOPIC[:TYPE] ...] [--all] [--port P] [--host H]``: the
-Foxglove bridge."""
+Foxglove bridge (the command line is :mod:`arm_rostools.cli.foxglove`'s)."""
 
 import sys
 
-from .node import main
+from ..cli.foxglove import main
 
 sys.exit(main())

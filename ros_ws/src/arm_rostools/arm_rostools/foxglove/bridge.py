@@ -25,13 +25,15 @@ from ..errors import MessageTypeError, ParameterError, RosToolsError
 from ..msgtypes import full_type_name, split_type_name
 from ..names import qualify
 
-__all__ = ["BridgeError", "DEFAULT_HOST", "DEFAULT_PORT", "FoxgloveBridge", "TopicSpec",
-           "channel_schema", "check_port", "parse_topic_spec"]
+__all__ = ["BridgeError", "DEFAULT_HOST", "DEFAULT_NODE_NAME", "DEFAULT_PORT", "FoxgloveBridge",
+           "TopicSpec", "channel_schema", "check_port", "parse_topic_spec"]
 
 #: The Foxglove WebSocket default (the app's "Foxglove WebSocket" connection offers it).
 DEFAULT_PORT = 8765
 #: Loopback only by default: the bridge has no authentication.
 DEFAULT_HOST = "127.0.0.1"
+#: The bridge node's name (and the program name of ``python -m arm_rostools.foxglove``).
+DEFAULT_NODE_NAME = "arm_foxglove"
 #: The channels' message encoding: ROS 2 messages are served as their CDR bytes.
 MESSAGE_ENCODING = "cdr"
 
@@ -199,7 +201,7 @@ class FoxgloveBridge:
         if server is not None:
             server.stop()
 
-    def __enter__(self) -> "FoxgloveBridge":
+    def __enter__(self) -> FoxgloveBridge:
         return self
 
     def __exit__(self, *exc) -> None:

@@ -14,13 +14,13 @@ makes a keep-all or deep keep-last writer keep and resend samples for it); a vie
 cannot keep up loses messages instead. Latched topics stay reliable so that their last sample
 surely reaches a late subscriber.
 
-:func:`serve` runs it in a process until SIGINT/SIGTERM; :func:`main` is
-``python -m arm_rostools.foxglove``. Behaviour: ``docs/rostools/foxglove.md``.
+:func:`serve` runs it in a process until SIGINT/SIGTERM: the library call of ``arm foxglove`` and
+``python -m arm_rostools.foxglove``, whose arguments are :mod:`arm_rostools.cli.foxglove`'s.
+Behaviour: ``docs/rostools/foxglove.md``.
 """
 
 from __future__ import annotations
 
-import argparse
 import os
 import signal
 import sys
@@ -31,17 +31,14 @@ from typing import Any, TextIO
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
 
-from .. import qos_adapt
+from .. import graph_query, qos_adapt
 from ..drain import drain
-from ..errors import MessageTypeError, RosToolsError
-from ..msgtypes import message_class
+from ..errors import MessageTypeError
+from ..graph_query import TopicFilter, TopicTypeError
 from ..pump import SubscriptionPump
-from ..record.topic_filter import TopicFilter
-from .bridge import BridgeError, FoxgloveBridge, TopicSpec, channel_schema
+from .bridge import DEFAULT_NODE_NAME, BridgeError, FoxgloveBridge, TopicSpec, channel_schema
 
-__all__ = ["BridgeNode", "main", "serve"]
-
-DEFAULT_NODE_NAME = "arm_foxglove"
+__all__ = ["BridgeNode", "serve"]
 
 
 class BridgeNode(Node):
@@ -70,7 +67,7 @@ class BridgeNode(Node):
         self.bridge = bridge
         self.queue_depth = max(1, int(queue_depth))
         names = [s.topic for s in specs]
-        self.selection = selection or TopicFilter.create(names)
+        self.selection = selection or TopicFilter.create(names, purpose="serve")
         self._wanted_types = {s.topic: s.type_name for s in specs}
         self._subs: dict[str, Any] = {}
         self._warned: set[str] = set()
@@ -106,24 +103,24 @@ class BridgeNode(Node):
         """Advertise newly seen selected topics, then match subscriptions to the demand."""
         if self._stop:
             return
-        for topic, types in self.get_topic_names_and_types():
-            if not self.selection.selects(topic):
-                continue
+        for topic, types in graph_query.selected_topics(self, self.selection):
             wanted = self._wanted_types.get(topic)
             if self.bridge.is_advertised(topic):
                 if wanted is not None and types and wanted not in types:
                     self._warn_once(f"type:{topic}", f"topic '{topic}' has type(s) {types}, "
                                     f"served as '{wanted}': clients cannot decode it")
                 continue
-            if len(types) != 1:
-                self._warn_once(topic, f"topic '{topic}' has several types {types}: not served")
+            try:
+                type_name = graph_query.single_type(topic, types)
+            except TopicTypeError as exc:
+                self._warn_once(topic, f"{exc}: not served")
                 continue
             try:
-                self.bridge.advertise(topic, types[0])
+                self.bridge.advertise(topic, type_name)
             except BridgeError as exc:
                 self._warn_once(topic, f"topic '{topic}' not served: {exc}")
                 continue
-            self.get_logger().info(f"Advertised topic '{topic}' ({types[0]})")
+            self.get_logger().info(f"Advertised topic '{topic}' ({type_name})")
         self._reconcile()
 
     def _reconcile(self) -> None:
@@ -150,7 +147,7 @@ class BridgeNode(Node):
     def _subscribe(self, topic: str, publishers: Sequence[Any]) -> None:
         type_name = self.bridge.types[topic]
         try:
-            msg_type = message_class(type_name)
+            msg_type = graph_query.message_type(type_name)
         except MessageTypeError as exc:
             self._warn_once(f"class:{topic}", f"topic '{topic}' not served: {exc}")
             return
@@ -243,7 +240,7 @@ def serve(specs: Sequence[TopicSpec] = (), *, host: str, port: int, regex: str |
         if spec.type_name is not None:
             channel_schema(spec.type_name)
     selection = TopicFilter.create([s.topic for s in specs], regex, all_topics, exclude_regex,
-                                   include_hidden)
+                                   include_hidden, purpose="serve")
     node: BridgeNode | None = None
     stop_early: list[int] = []
 
@@ -279,24 +276,3 @@ def serve(specs: Sequence[TopicSpec] = (), *, host: str, port: int, regex: str |
         bridge.close()
         for sig, handler in previous.items():
             signal.signal(sig, handler)
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """Console entry: ``python -m arm_rostools.foxglove [TOPIC[:TYPE] ...] [--all] [--port P]
-    [--host H] [--ros-args ...]``. Exit codes: 0 stopped by SIGINT/SIGTERM, 2 bad input (one
-    line on stderr: a port in use, a bad topic or type)."""
-    from ..cli.foxglove import add_foxglove_arguments, run_foxglove_args
-
-    argv = list(sys.argv if argv is None else argv)
-    user = argv[1:argv.index("--ros-args")] if "--ros-args" in argv else argv[1:]
-    parser = argparse.ArgumentParser(
-        prog=DEFAULT_NODE_NAME,
-        description="Serve ROS topics live over the Foxglove WebSocket protocol (ros2msg "
-                    "schemas, CDR payloads as received) until SIGINT/SIGTERM.")
-    add_foxglove_arguments(parser)
-    args = parser.parse_args(user)
-    try:
-        return run_foxglove_args(args, ros_args=argv)
-    except RosToolsError as exc:
-        print(f"{DEFAULT_NODE_NAME}: error: {exc}", file=sys.stderr, flush=True)
-        return 2

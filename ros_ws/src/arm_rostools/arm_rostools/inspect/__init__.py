@@ -8,11 +8,18 @@ the deliberate differences from ros2cli: ``docs/rostools/inspect.md``.
 
 from __future__ import annotations
 
-from .commands import DEFAULT_TOPIC_TIMEOUT, node_list, topic_echo, topic_hz, topic_list
-from .echo import (DEFAULT_TRUNCATE_LENGTH, check_field, format_echo, message_to_ordereddict,
-                   message_to_yaml, parse_field, select_field)
-from .hz import DEFAULT_WINDOW_SIZE, HzReport, HzStats
 from ..names import is_hidden
+from .commands import DEFAULT_TOPIC_TIMEOUT, node_list, topic_echo, topic_hz, topic_list
+from .echo import (
+                   DEFAULT_TRUNCATE_LENGTH,
+                   check_field,
+                   format_echo,
+                   message_to_ordereddict,
+                   message_to_yaml,
+                   parse_field,
+                   select_field,
+)
+from .hz import DEFAULT_WINDOW_SIZE, HzReport, HzStats
 from .probe import DEFAULT_SPIN_TIME, GraphProbe, domain_from_env
 
 __all__ = ["GraphProbe", "topic_list", "node_list", "topic_echo", "topic_hz",

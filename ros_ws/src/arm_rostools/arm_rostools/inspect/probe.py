@@ -3,7 +3,8 @@
 Every inspection command joins with its own rclpy context and a node named ``_arm_cli_<pid>``
 (hidden, and left out of the listings like ros2cli's own node). The domain defaults to
 ``ROS_DOMAIN_ID`` from the environment (0 if unset); discovery is localhost-only, as in every
-graph this project starts.
+graph this project starts. The questions asked of the graph are
+:mod:`arm_rostools.graph_query`'s, which the recorder and the Foxglove bridge share.
 """
 
 from __future__ import annotations
@@ -12,10 +13,10 @@ import os
 import time
 from typing import Any
 
+from .. import graph_query
 from ..background import BackgroundNode
 from ..errors import InspectError, MessageTypeError, TopicNotFoundError
-from ..msgtypes import message_class
-from ..names import is_hidden
+from ..graph_query import TopicTypeError
 
 #: Discovery time of `topic list` / `node list`. Measured with the Fast DDS wheels and
 #: localhost discovery on the project machines (90 fresh probes against a running graph): a
@@ -53,17 +54,13 @@ class GraphProbe:
 
     # graph queries
     def topics(self, include_hidden: bool = False) -> list[tuple[str, list[str]]]:
-        return sorted((n, sorted(t)) for n, t in self.node.get_topic_names_and_types()
-                      if include_hidden or not is_hidden(n))
+        """The domain's topics and their types, sorted."""
+        return graph_query.topic_names_and_types(self.node, include_hidden=include_hidden)
 
     def nodes(self, include_hidden: bool = False) -> list[str]:
-        own = (self.node.get_name(), self.node.get_namespace())
-        names = []
-        for name, ns in self.node.get_node_names_and_namespaces():
-            if (name, ns) == own or (not include_hidden and name.startswith("_")):
-                continue
-            names.append(ns + ("" if ns.endswith("/") else "/") + name)
-        return sorted(names)
+        """The domain's node names, sorted, without the probe's own."""
+        return graph_query.node_names(self.node, include_hidden=include_hidden,
+                                      own=(self.node.get_name(), self.node.get_namespace()))
 
     def settle(self, spin_time: float, snapshot) -> Any:
         """Let discovery run for at least ``spin_time`` s and until ``snapshot()`` has not
@@ -109,19 +106,16 @@ class GraphProbe:
                     f"{self.domain_id} within {timeout:g} s (localhost discovery; is "
                     "ROS_DOMAIN_ID the one the graph printed?)")
             self.executor.spin_once(timeout_sec=0.05)
-        types = sorted({p.topic_type for p in pubs})
-        if len(types) > 1:
-            raise InspectError(f"topic '{name}' has more than one type: {', '.join(types)}")
         try:
-            cls = message_class(types[0])
-        except MessageTypeError as exc:
+            cls = graph_query.message_type(graph_query.publisher_type(name, pubs))
+        except (TopicTypeError, MessageTypeError) as exc:
             raise InspectError(str(exc)) from None
         return name, cls, pubs
 
     def close(self) -> None:
         self._own.close()
 
-    def __enter__(self) -> "GraphProbe":
+    def __enter__(self) -> GraphProbe:
         return self
 
     def __exit__(self, *exc) -> None:

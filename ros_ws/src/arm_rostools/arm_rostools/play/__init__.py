@@ -7,10 +7,11 @@ One job per module, as rosbag2 splits its player:
 - :mod:`.clock`: :class:`PlaybackClock`, bag time driven by the steady clock;
 - :mod:`.timer`: :class:`SpinTimer`, precise waits for the play thread;
 - :mod:`.playback`: :class:`Playback`, the play loop (rate, offset, delay, pause, step, loop);
+- :mod:`.defaults`: the defaults its command line shows;
 - :mod:`.node`: :class:`TracePlayer`, the rclpy node (publishers, /clock, services), and
   :func:`main` (``python -m arm_rostools.play --ros-args -p bag:=BAG``).
 
-The first four are ROS-free. The node's names are imported on first use (module
+The first five are ROS-free. The node's names are imported on first use (module
 ``__getattr__``), so that importing the core, e.g. a source loader importing :mod:`.source`,
 does not import rclpy. Behaviour and options: ``docs/rostools/player.md``.
 """
@@ -20,20 +21,27 @@ from __future__ import annotations
 from typing import Any
 
 from .clock import NS_PER_S, PlaybackClock
+from .defaults import DEFAULT_CLOCK_HZ, DEFAULT_NODE_NAME
 from .playback import JitterStats, Playback, PlayOptions, StepRequest, jitter_stats
-from .source import (SOURCE_LOADERS_GROUP, PlayMessage, PlaySource, TopicInfo, check_topics,
-                     load_source, source_loader)
+from .source import (
+    SOURCE_LOADERS_GROUP,
+    PlayMessage,
+    PlaySource,
+    TopicInfo,
+    check_topics,
+    load_source,
+    source_loader,
+)
 from .timer import DEFAULT_SPIN_US, SpinTimer, reduce_timer_slack
 
 #: Names of :mod:`.node` (imports rclpy), resolved by :func:`__getattr__`.
-_NODE_NAMES = ("DEFAULT_CLOCK_HZ", "DEFAULT_NODE_NAME", "PUBLISH_RETRY_LIMIT_S",
-               "SWITCH_INTERVAL_S", "PlayerError", "SubscriberWaitTimeout", "TracePlayer",
-               "main", "run_player")
+_NODE_NAMES = ("PUBLISH_RETRY_LIMIT_S", "SWITCH_INTERVAL_S", "PlayerError",
+               "SubscriberWaitTimeout", "TracePlayer", "main", "run_player")
 
-__all__ = ["DEFAULT_SPIN_US", "NS_PER_S", "SOURCE_LOADERS_GROUP", "JitterStats", "PlayMessage",
-           "PlayOptions", "PlaySource", "Playback", "PlaybackClock", "SpinTimer", "StepRequest",
-           "TopicInfo", "check_topics", "jitter_stats", "load_source", "reduce_timer_slack",
-           "source_loader", *_NODE_NAMES]
+__all__ = ["DEFAULT_CLOCK_HZ", "DEFAULT_NODE_NAME", "DEFAULT_SPIN_US", "NS_PER_S",
+           "SOURCE_LOADERS_GROUP", "JitterStats", "PlayMessage", "PlayOptions", "PlaySource",
+           "Playback", "PlaybackClock", "SpinTimer", "StepRequest", "TopicInfo", "check_topics",
+           "jitter_stats", "load_source", "reduce_timer_slack", "source_loader", *_NODE_NAMES]
 
 
 def __getattr__(name: str) -> Any:

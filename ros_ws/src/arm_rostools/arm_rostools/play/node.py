@@ -27,6 +27,7 @@ from ..bags.errors import BagError
 from ..errors import MessageTypeError, ParameterError, RosToolsError
 from ..msgtypes import message_class
 from .clock import NS_PER_S
+from .defaults import DEFAULT_CLOCK_HZ, DEFAULT_NODE_NAME
 from .playback import Playback, PlayOptions
 from .source import PlayMessage, PlaySource, check_topics, load_source
 from .timer import DEFAULT_SPIN_US, SpinTimer
@@ -34,9 +35,6 @@ from .timer import DEFAULT_SPIN_US, SpinTimer
 __all__ = ["DEFAULT_CLOCK_HZ", "DEFAULT_NODE_NAME", "PUBLISH_RETRY_LIMIT_S", "SWITCH_INTERVAL_S",
            "PlayerError", "SubscriberWaitTimeout", "TracePlayer", "main", "run_player"]
 
-DEFAULT_NODE_NAME = "trace_player"
-#: ``--clock`` without a value (rosbag2's default).
-DEFAULT_CLOCK_HZ = 40.0
 #: GIL switch interval of the player process [s] (CPython's default is 5 ms).
 SWITCH_INTERVAL_S = 0.0001
 #: How long a blocked publish (keep-all history full) is retried before playback fails [s].

@@ -1,13 +1,13 @@
 """The recorder: ``ros2 bag record`` (Jazzy) to rosbag2-compatible MCAP bags.
 
-- :mod:`.topic_filter`: which topics are recorded (explicit list, regex, ``--all``, hidden
-  topics, exclude); pure, no ROS;
-- :mod:`.node`: :class:`Recorder`, the rclpy node (discovery, raw subscriptions, drain, bag
-  writing), :func:`record` and :func:`main` (``arm_recorder``, ``python -m
-  arm_rostools.record``).
+:mod:`.node` holds :class:`Recorder`, the rclpy node (discovery, raw subscriptions, drain, bag
+writing), and :func:`record`, which runs one in a process: the library call behind ``arm
+record``, ``arm_recorder`` and ``python -m arm_rostools.record`` (their arguments:
+:mod:`arm_rostools.cli.record`). Which topics are recorded is a
+:class:`~arm_rostools.graph_query.TopicFilter`, the selection every tool shares.
 
 The bag format itself is :mod:`arm_rostools.bags` (ROS-free). The node's names are imported on
-first use (module ``__getattr__``), so the topic filter imports without rclpy. Behaviour:
+first use (module ``__getattr__``), so importing the package does not import rclpy. Behaviour:
 ``docs/rostools/recorder.md``.
 """
 
@@ -15,12 +15,10 @@ from __future__ import annotations
 
 from typing import Any
 
-from .topic_filter import TopicFilter, TopicSelectionError, is_hidden, qualify
-
 #: Names of :mod:`.node` (imports rclpy), resolved by :func:`__getattr__`.
-_NODE_NAMES = ("Recorder", "main", "record")
+_NODE_NAMES = ("Recorder", "record")
 
-__all__ = ["TopicFilter", "TopicSelectionError", "is_hidden", "qualify", *_NODE_NAMES]
+__all__ = [*_NODE_NAMES]
 
 
 def __getattr__(name: str) -> Any:

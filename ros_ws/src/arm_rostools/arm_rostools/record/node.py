@@ -1,40 +1,41 @@
 """The recorder node: ``ros2 bag record`` for this project (rosbag2 Jazzy compatible bags).
 
-:class:`Recorder` polls the graph, subscribes (raw: the exact CDR bytes) to every topic its
-:class:`~.topic_filter.TopicFilter` selects as soon as the topic has a publisher, with a QoS
-matching the publishers' offers (:func:`arm_rostools.qos_adapt.adapt_request_to_offers`), and
-writes each message to a :class:`~arm_rostools.bags.BagWriter` (the ROS-free bag format). The
-subscriptions are waited on by a wait set of their own and drained per wake-up
+:class:`Recorder` polls the graph (:mod:`arm_rostools.graph_query`, the discovery pass every
+tool shares), subscribes (raw: the exact CDR bytes) to every topic its
+:class:`~arm_rostools.graph_query.TopicFilter` selects as soon as the topic has a publisher,
+with a QoS matching the publishers' offers
+(:func:`arm_rostools.qos_adapt.adapt_request_to_offers`), and writes each message to a
+:class:`~arm_rostools.bags.BagWriter` (the ROS-free bag format). The subscriptions are waited
+on by a wait set of their own and drained per wake-up
 (:class:`arm_rostools.pump.SubscriptionPump`); the executor serves the discovery timer (with
 ``use_sim_time`` the executor waits on everything, /clock included, as before).
-:func:`record` runs it in a process until SIGINT/SIGTERM; :func:`main` is ``arm_recorder`` /
-``python -m arm_rostools.record``. Behaviour, timestamps and QoS: ``docs/rostools/recorder.md``.
+:func:`record` runs it in a process until SIGINT/SIGTERM: the library call of ``arm record``,
+``arm_recorder`` and ``python -m arm_rostools.record``, whose arguments are
+:mod:`arm_rostools.cli.record`'s. Behaviour, timestamps and QoS: ``docs/rostools/recorder.md``.
 """
 
 from __future__ import annotations
 
-import argparse
 import os
 import signal
 import sys
 import time
-from typing import Iterable, Sequence
+from collections.abc import Iterable, Sequence
 
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import HistoryPolicy
 
-from .. import qos_adapt
+from .. import graph_query, qos_adapt
 from ..bags import BagError, BagWriter
 from ..bags.mcap_io import DEFAULT_CHUNK_SIZE
 from ..bags.qos import profile_from_rclpy
 from ..drain import drain
 from ..errors import MessageTypeError
-from ..msgtypes import message_class, split_type_name
+from ..graph_query import TopicFilter, TopicSelectionError, TopicTypeError
 from ..pump import SubscriptionPump
-from .topic_filter import TopicFilter, TopicSelectionError
 
-__all__ = ["Recorder", "main", "record"]
+__all__ = ["Recorder", "record"]
 
 
 class Recorder(Node):
@@ -104,42 +105,30 @@ class Recorder(Node):
     def _discover(self) -> None:
         if self._stop:
             return
-        for topic, types in self.get_topic_names_and_types():
-            if topic in self._subs or not self.topic_filter.selects(topic):
-                continue
-            if len(types) != 1:
-                self._warn_once(topic, f"topic '{topic}' has several types {types}: not recorded")
+        for topic, types in graph_query.selected_topics(self, self.topic_filter, self._subs):
+            try:
+                type_name = graph_query.single_type(topic, types)
+            except TopicTypeError as exc:
+                self._warn_once(topic, f"{exc}: not recorded")
                 continue
             publishers = self.get_publishers_info_by_topic(topic)
             if not publishers:
                 continue  # only subscribers so far: wait for a publisher and its offered QoS
             try:
-                self._subscribe(topic, types[0], publishers)
+                self._subscribe(topic, type_name, publishers)
             except BagError as exc:
                 self._warn_once(topic, f"topic '{topic}' not recorded: {exc}")
 
-    @staticmethod
-    def _recordable_class(type_name: str) -> type:
-        """The message class of a topic type; only ``pkg/msg/Type`` topics are recorded
-        (service event topics are rosbag2's ``--services``, which we do not implement)."""
-        if split_type_name(type_name)[1] != "msg":
-            raise MessageTypeError(f"'{type_name}' is not a message type")
-        return message_class(type_name)
-
     def _subscribe(self, topic: str, type_name: str, publishers) -> None:
         try:
-            msg_type = self._recordable_class(type_name)
+            # only pkg/msg/Type topics: service event topics are rosbag2's --services, which
+            # we do not implement
+            msg_type = graph_query.message_type(type_name, messages_only=True)
         except MessageTypeError as exc:
             self._warn_once(topic, f"topic '{topic}': type '{type_name}' unavailable ({exc})")
             return
         offered = [profile_from_rclpy(p.qos_profile) for p in publishers]
-        type_hash = ""
-        for p in publishers:
-            text = str(p.topic_type_hash)
-            if text.startswith("RIHS"):
-                type_hash = text
-                break
-        self.writer.add_topic(topic, type_name, offered, type_hash or None,
+        self.writer.add_topic(topic, type_name, offered, graph_query.offered_type_hash(publishers),
                               allow_missing_definition=True)
         # queue_depth <= 0: keep-all when every publisher is reliable, so the middleware does
         # not acknowledge samples the recorder has not taken yet and a reliable publisher with
@@ -221,7 +210,7 @@ class Recorder(Node):
         """Spin until :meth:`request_stop`, take what is still arriving (until nothing came
         for ``drain_quiet_s``, at most ``drain_max_s``), then :meth:`close`. With ``teardown``
         False only the bag is closed: the node, the executor and the middleware are left to the
-        process's exit (the recorder process, :func:`main` with ``exit_process``)."""
+        process's exit (the recorder process: :func:`record` with ``exit_process``)."""
         from rclpy.executors import SingleThreadedExecutor
 
         own = executor is None
@@ -335,21 +324,3 @@ def record(output_dir: str, *, topics: Sequence[str] = (), regex: str | None = N
         for sig, handler in previous.items():
             signal.signal(sig, handler)
         rclpy.try_shutdown()
-
-
-def main(argv: Sequence[str] | None = None, *, exit_process: bool = False) -> int:
-    """Console entry point: ``arm_recorder [TOPICS...] [--all] [--regex R] -o DIR ...``
-    (``exit_process``: see :func:`record`)."""
-    from ..cli.record import add_record_arguments, run_record_args
-
-    parser = argparse.ArgumentParser(
-        prog="arm_recorder",
-        description="Record topics to a rosbag2 (Jazzy) MCAP bag directory until "
-                    "SIGINT/SIGTERM, like `ros2 bag record`.")
-    add_record_arguments(parser)
-    args = parser.parse_args(argv)
-    try:
-        return run_record_args(args, exit_process=exit_process)
-    except BagError as exc:
-        print(f"arm_recorder: error: {exc}", file=sys.stderr)
-        return 2
