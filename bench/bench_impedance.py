@@ -120,7 +120,7 @@ def main() -> None:
         st = pipeline_stage("arm_impedance", **extra)
         rate = len(kin) / _timed(lambda: [st.offer(topic, d) for topic, d in feed])
         print(f"  {label:40s} {rate:9.0f} samples/s  {rate / base:6.2f}x the dynamics stage "
-              f"({len(st.results)} instants)")
+              f"({st.instants} instants)")
 
 
 def ik_stage_outputs(trace):

@@ -354,3 +354,33 @@ def test_samples_solved_ahead_equal_the_samples_stepped_one_by_one_up_to_an_erro
     assert stepped[1] == prepared[1] == 400
     assert "lever jump" in stepped[2] and prepared[2] == stepped[2]
     assert prepared[0] == stepped[0]
+
+
+def test_the_batch_path_decodes_each_input_once(monkeypatch):
+    """A payload IKStage.prepare decoded is not decoded again when it is offered (the batch
+    path offers the very payloads it prepared); another payload at a prepared stamp is."""
+    from arm_ik import stage as ik_stage
+    from arm_ik.stage import IKStage
+    from arm_pipeline.codecs import collective
+    from arm_pipeline.codecs.collective import CollectiveSample
+
+    reference = load_cockpit("collective").reference_angle
+    payloads = [collective.encode(CollectiveSample(k * 1_000_000, reference, 0.0, 0.0))
+                for k in range(50)]
+    calls, decode = [], collective.decode
+
+    def counted(data):
+        calls.append(data)
+        return decode(data)
+
+    monkeypatch.setattr(ik_stage.collective, "decode", counted)
+    stage = IKStage()
+    stage.prepare("/inceptor/collective", payloads)
+    for data in payloads[:-1]:
+        stage.process(data)
+    assert len(calls) == len(payloads)
+    # equal bytes (not the same object) are the same message; other bytes are decoded
+    assert stage.decode(bytes(bytearray(payloads[-1])))[1].angle == reference
+    other = collective.encode(CollectiveSample(49_000_000, reference + 1e-3, 0.0, 0.0))
+    assert stage.decode(other)[1].angle == reference + 1e-3
+    assert len(calls) == len(payloads) + 1

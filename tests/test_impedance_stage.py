@@ -102,7 +102,7 @@ def test_outputs_at_a_frozen_instant_are_the_core_linearisation(instants):
         # the geometric term is reported apart: with it the joint stiffness is indefinite
         assert float(report.values["joint_stiffness_with_geometric_min_eigenvalue"]) < 0.0
         assert float(report.values["joint_stiffness_min_eigenvalue"]) > 0.0
-    assert len(st.results) == len(t)
+    assert st.instants == len(t) and st.last_result.stamp_ns == int(round(t[-1] * 1e9))
 
 
 def test_the_messages_are_labelled_and_typed_as_the_topics_say(instants):
@@ -150,7 +150,7 @@ def test_samples_between_the_instants_are_only_counted(instants):
     model, (t, q, qd, a, g) = instants
     st = build()
     assert stream(st, q[0], qd[0], a[0], np.arange(1, 2000) * 1_000_000) == []
-    assert st.stats.processed == 1999 and st.results == [] and st.unpaired == 0
+    assert st.stats.processed == 1999 and st.instants == 0 and st.last_result is None and st.unpaired == 0
 
 
 def test_a_tlam_level_keeps_the_torques_and_stiffens_the_arm(instants):
@@ -159,7 +159,7 @@ def test_a_tlam_level_keeps_the_torques_and_stiffens_the_arm(instants):
     st = build(tlam_level=0.5)
     out = by_topic(feed(st, int(round(t[i] * 1e9)), q[i], qd[i], a[i]))
     ref = sweep(model, q[i], qd[i], a[i], g[i], levels=np.array([0.0, 0.5]))
-    result = st.results[-1]
+    result = st.last_result
     assert result.k_max == pytest.approx(ref.k_max, rel=1e-12)
     _, k = codec.decode_matrix(out[topics.IMPEDANCE_STIFFNESS][0], topics.IMPEDANCE_STIFFNESS)
     np.testing.assert_allclose(k, ref.impedance.hand.stiffness[1], rtol=1e-12,

@@ -78,3 +78,36 @@ def test_an_unknown_seat_reference_preset_is_refused(tmp_path):
     path.write_text(text)
     with pytest.raises(ModelDataError, match="seat_reference_preset"):
         load_cockpit(path)
+
+
+# -- the stages after the IK: arm_model.seat.seated_arm ---------------------------------------
+def _arrays(model, q):
+    """What a placement decides: the frame, gravity in it, and the hand relative to the shoulder."""
+    position, rotation = model.hand_pose(q)
+    return {"trunk_rotation": model.trunk_rotation, "gravity_torque": model.gravity_torque(q),
+            "inertial_field": model.inertial_field(), "hand": position - model.shoulder,
+            "hand_rotation": rotation}
+
+
+@pytest.mark.parametrize("preset", PRESETS)
+@pytest.mark.parametrize("cockpit", ("collective", "stepper"))
+def test_the_seat_helper_places_the_arm_as_the_two_old_code_paths_did(preset, cockpit):
+    from arm_bringup.stages import settings
+    from arm_model.rotations import trunk_recline
+    from arm_model.seat import seated_arm
+
+    run = settings(preset, cockpit)
+    side, pitch = run["side"], run["trunk_pitch_deg"]
+    got = seated_arm(preset, side, pitch)
+    # the dynamics and impedance stages' own code before the helper
+    old = ArmModel.preset(preset, side)
+    old = old.placed(old.shoulder, trunk_recline(pitch))
+    # the IK's: the subject placed in its cockpit (from the YAML, not from the run settings)
+    ik = load_cockpit(cockpit).place(ArmModel.preset(preset, side))
+    assert got.side == old.side == ik.side and got.name == preset
+    np.testing.assert_array_equal(got.shoulder, np.zeros(3))
+    q = NOMINAL_GUESS
+    for reference in (old, ik):
+        expected = _arrays(reference, q)
+        for key, value in _arrays(got, q).items():
+            np.testing.assert_array_equal(value, expected[key], err_msg=key)

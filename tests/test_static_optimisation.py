@@ -240,3 +240,50 @@ def test_bad_kinematics_are_refused(model):
     bad[3, 2] = np.inf
     with pytest.raises(DynamicsInputError, match="row 3"):
         so.solve_many(rows, bad, rows)
+
+
+# -- the per-sample arrays ---------------------------------------------------------------------
+def test_solve_keeps_its_arrays_and_solve_sample_s_are_read_only_views_of_the_last_sample(
+        model, frames):
+    """What the docstrings say: solve() returns copies a later sample leaves alone;
+    solve_sample() leaves views that the next sample overwrites, which nobody may write."""
+    q, qd, qdd = frames
+    so = StaticOptimisation(model)
+    kept = so.solve(q[0], qd[0], qdd[0])
+    first = {name: getattr(kept, name).copy() for name in ARRAYS}
+    so.solve_sample(q[1], qd[1], qdd[1])
+    for name in ARRAYS:
+        np.testing.assert_array_equal(getattr(kept, name), first[name], err_msg=name)
+    # the attributes are views: a reference taken at one sample shows the next one's values
+    view = so.activation
+    again = StaticOptimisation(model)
+    again.solve(q[0], qd[0], qdd[0])
+    expected = again.solve(q[1], qd[1], qdd[1])
+    np.testing.assert_array_equal(view, expected.activation)
+    assert not np.array_equal(view, first["activation"])
+    for name in ARRAYS:
+        with pytest.raises(ValueError, match="read-only"):
+            getattr(so, name)[0] = 1.0
+
+
+def test_the_dynamics_stage_serializes_each_sample_before_the_next_overwrites_it(frames):
+    """The one caller of solve_sample (arm_dynamics.stage) keeps nothing of its views: each
+    sample's published bytes are those of the sample alone, whatever comes after it."""
+    from arm_dynamics.stage import DynamicsStage
+    from arm_pipeline import topics
+    from arm_pipeline.codecs.kinematics import JointKinematics, encode
+
+    q, qd, qdd = (f[:6] for f in frames)
+    st = DynamicsStage()
+    messages = [encode(JointKinematics((k + 1) * 10**6, st.joints, q[k], qd[k], qdd[k]))
+                for k in range(len(q))]
+    together = [st.process(m) for m in messages]
+    for k, m in enumerate(messages):
+        alone = DynamicsStage()
+        for earlier in messages[:k]:  # the same warm start
+            alone.process(earlier)
+        per_sample = [(t, d) for t, d in alone.process(m) if t != topics.DIAGNOSTICS]
+        assert [(t, d) for t, d in together[k] if t != topics.DIAGNOSTICS] == per_sample
+
+
+ARRAYS = ("torque", "passive_torque", "activation", "force", "muscle_torque", "reserve")

@@ -284,7 +284,7 @@ def analyse_run(path: Path, rotorcraft: HoverRotorcraft, nominal_gearing: float 
             raise BounceStudyError(
                 f"{path}: the impedance rebuilt at {stamp * 1e-9:.3f} s differs from the "
                 "recorded one (another model version or other settings than the metadata's)")
-        result = stage.results[-1]
+        result = stage.last_result
         ft = feedthrough(stage.model, result.impedance)
         t = stamp * 1e-9
         arm = second_order(f"arm t={t:.1f} s", ft.acceleration_gain, ft.inertia, ft.damping,

@@ -142,6 +142,12 @@ class StaticOptimisation:
 
     The object keeps the QPs' working sets (the warm start) between calls: feed it the
     samples of one trajectory in order. :meth:`reset` forgets the warm start.
+
+    :meth:`solve_sample` leaves the sample's arrays in :attr:`activation`, :attr:`force`,
+    :attr:`reserve`, :attr:`muscle_torque`, :attr:`torque` and :attr:`passive_torque`:
+    read-only views of one buffer that the next sample overwrites, so the per-sample path
+    allocates nothing (the stage serializes them at once). A caller that keeps a sample's
+    arrays uses :meth:`solve`, which returns copies.
     """
 
     def __init__(self, model: ArmModel, weights: ArrayLike = 1.0,
@@ -169,14 +175,20 @@ class StaticOptimisation:
                                     JOINTS, iteration_limit)
         self._out = np.zeros(_k.OUT_SIZE)
         self._info = np.zeros(_k.INFO_SIZE)
-        o = self._out
-        #: The last sample's results (views, overwritten by the next sample; [N m], [N]).
-        self.activation = o[_k.ACTIVATION:_k.ACTIVATION + MUSCLES]
-        self.force = o[_k.FORCE:_k.FORCE + MUSCLES]
-        self.reserve = o[_k.RESERVE:_k.RESERVE + JOINTS]
-        self.muscle_torque = o[_k.MUSCLE_TORQUE:_k.MUSCLE_TORQUE + JOINTS]
-        self.torque = o[_k.TORQUE:_k.TORQUE + JOINTS]
-        self.passive_torque = o[_k.PASSIVE_TORQUE:_k.PASSIVE_TORQUE + JOINTS]
+        #: The last sample's results (read-only views that the next sample overwrites;
+        #: [N m], [N]; fields as :class:`ActivationSolution`).
+        self.activation = self._view(_k.ACTIVATION, MUSCLES)
+        self.force = self._view(_k.FORCE, MUSCLES)
+        self.reserve = self._view(_k.RESERVE, JOINTS)
+        self.muscle_torque = self._view(_k.MUSCLE_TORQUE, JOINTS)
+        self.torque = self._view(_k.TORQUE, JOINTS)
+        self.passive_torque = self._view(_k.PASSIVE_TORQUE, JOINTS)
+
+    def _view(self, start: int, size: int) -> NDArray[np.float64]:
+        """A read-only view of the kernel's output buffer (the kernel writes the buffer)."""
+        view = self._out[start:start + size]
+        view.flags.writeable = False
+        return view
 
     @staticmethod
     def _qp(hessian, bounded: int, free: int, iteration_limit: int):
@@ -204,6 +216,10 @@ class StaticOptimisation:
         world-frame cockpit acceleration [m/s²] (3,), into :attr:`activation`,
         :attr:`force`, :attr:`reserve`, :attr:`muscle_torque`, :attr:`torque` (c) and
         :attr:`passive_torque` (c0): the stage's per-sample path, one compiled call.
+
+        Those arrays are views that the next call overwrites (the class docstring): read
+        them before the next sample, copy them, or call :meth:`solve` to keep them. Only the
+        scalars are returned.
 
         Raises:
             DynamicsInputError: a value that is not finite, or a wrong shape.

@@ -17,13 +17,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from arm_model import ArmModel
 from arm_model.errors import ArmModelError
-from arm_model.rotations import trunk_recline
+from arm_model.seat import seated_arm
 from arm_pipeline import topics
 from arm_pipeline.codecs import kinematics
 from arm_pipeline.codecs.dynamics import encode_activations, encode_torques
-from arm_pipeline.errors import MessageContractError
+from arm_pipeline.decimation import Decimator
 from arm_pipeline.markers import encode_arm_markers
 from arm_pipeline.stage import SampleStage, StageConfig
 
@@ -75,17 +74,13 @@ class DynamicsStage(SampleStage):
 
     def __init__(self, config: DynamicsConfig = DynamicsConfig()) -> None:
         super().__init__(config)
-        model = ArmModel.preset(config.preset, config.side)
-        self.model = model.placed(model.shoulder,
-                                  trunk_recline(config.trunk_pitch_deg))
+        self.model = seated_arm(config.preset, config.side, config.trunk_pitch_deg)
         self.optimisation = StaticOptimisation(self.model, np.asarray(config.muscle_weights),
                                                config.reserve_optimal_torque)
         self.joints = tuple(self.model.joint_names)
         self.muscles = tuple(self.model.muscle_names)
         self.hardware_id = f"{config.preset}/{config.side}"
-        self._marker_period_ns = (int(round(1e9 / config.marker_rate))
-                                  if config.marker_rate > 0 else 0)
-        self._next_marker: int | None = None
+        self._markers = Decimator.at_rate(config.marker_rate)
         self.max_reserve = np.zeros(JOINTS)
         self.reserve_samples = 0
         self.fallbacks = 0
@@ -98,11 +93,7 @@ class DynamicsStage(SampleStage):
         self.optimisation.reset()
 
     def decode(self, data: bytes) -> tuple[int, kinematics.JointKinematics]:
-        k = kinematics.decode(data, self.joints)
-        if k.names != self.joints:
-            raise MessageContractError(
-                f"{topics.JOINT_KINEMATICS}: joint names {list(k.names)} are not the arm's "
-                f"{len(self.joints)} joints {list(self.joints)}")
+        k = kinematics.decode_arm(data, self.joints)
         return k.stamp_ns, k
 
     def compute(self, stamp_ns: int, k: kinematics.JointKinematics) -> list:
@@ -113,13 +104,11 @@ class DynamicsStage(SampleStage):
                (topics.MUSCLE_ACTIVATIONS, encode_activations(stamp_ns, self.muscles,
                                                               so.activation, so.force)),
                (topics.RESERVE_TORQUES, encode_torques(stamp_ns, self.joints, so.reserve))]
-        if self.config.marker_rate >= 0 and (self._next_marker is None
-                                             or stamp_ns >= self._next_marker):
+        if self.config.marker_rate >= 0 and self._markers.take(stamp_ns):
             joints, chain = self.model.skeleton(k.q)
             out.append((topics.MARKERS, encode_arm_markers(
                 stamp_ns, joints, chain, self.model.muscle_points(k.q), so.activation,
                 low=0.0, high=1.0)))
-            self._next_marker = stamp_ns + self._marker_period_ns
         if status == RESERVE_FALLBACK:
             out.append((topics.DIAGNOSTICS, self.report()))
         return out

@@ -9,14 +9,16 @@ run this same object on the same bytes (:class:`arm_pipeline.stage.SampleStage`)
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from arm_model import ArmModel
 from arm_model.errors import ArmModelError
 from arm_pipeline import topics
-from arm_pipeline.codecs import collective
+from arm_pipeline.codecs import collective, wire
 from arm_pipeline.codecs.kinematics import JointKinematics, encode, encode_joint_state
+from arm_pipeline.decimation import Decimator
 from arm_pipeline.errors import MessageContractError
 from arm_pipeline.markers import encode_arm_markers
 from arm_pipeline.stage import SampleStage, StageConfig
@@ -58,6 +60,14 @@ class IKConfig(StageConfig):
     marker_rate: float = 30.0
 
 
+class _Ahead(NamedTuple):
+    """A sample :meth:`IKStage.prepare` solved: its bytes, their decoding, the solution."""
+
+    payload: bytes
+    sample: collective.CollectiveSample
+    solution: IKSample
+
+
 class IKStage(SampleStage):
     """Lever samples -> joint kinematics, markers and diagnostics (see the module docstring)."""
 
@@ -84,18 +94,21 @@ class IKStage(SampleStage):
         self.model = self.ik.model
         self.names = tuple(self.model.joint_names)
         self.hardware_id = f"{config.preset}/{self.cockpit.side}/{self.cockpit.name}"
-        self._marker_period_ns = (int(round(1e9 / config.marker_rate))
-                                  if config.marker_rate > 0 else 0)
-        self._next_marker: int | None = None
+        self._markers = Decimator.at_rate(config.marker_rate)
         self._started = False
-        #: Samples solved ahead by :meth:`prepare` (stamp -> solution), and the first error.
-        self._prepared: dict[int, IKSample] = {}
+        #: Samples solved ahead by :meth:`prepare` (stamp -> sample), and the first error.
+        self._prepared: dict[int, _Ahead] = {}
         self._prepared_error: tuple[int, Exception] | None = None
         self.worst = {"position_residual": 0.0, "velocity_residual": 0.0,
                       "acceleration_residual": 0.0}
         self.max_iterations = 0
 
     def decode(self, data: bytes) -> tuple[int, collective.CollectiveSample]:
+        """The lever sample of ``data``; the bytes :meth:`prepare` decoded already are not
+        decoded a second time (the batch path offers the very payloads it prepared)."""
+        ahead = self._prepared.get(wire.header_stamp(data))
+        if ahead is not None and ahead.payload == data:
+            return ahead.sample.stamp_ns, ahead.sample
         sample = collective.decode(data)
         return sample.stamp_ns, sample
 
@@ -112,11 +125,11 @@ class IKStage(SampleStage):
         the same numbers (the same kernel, the same state carried from sample to sample). A
         sample the tracker cannot solve keeps its error for :meth:`compute` to raise; nothing
         after it is solved. Samples that do not decode are left to :meth:`process`."""
-        try:
-            samples = [self.decode(d)[1] for d in payloads]
-        except MessageContractError:
+        if not payloads or self._prepared or self._prepared_error is not None:
             return
-        if not samples or self._prepared or self._prepared_error is not None:
+        try:
+            samples = [collective.decode(d) for d in payloads]
+        except MessageContractError:
             return
         try:
             self._start(samples[0].angle)
@@ -127,16 +140,18 @@ class IKStage(SampleStage):
         traj, error = self.ik.track_until_error(*columns)
         for k in range(len(traj.t)):
             r = traj.residuals[k]
-            self._prepared[samples[k].stamp_ns] = IKSample(
+            self._prepared[samples[k].stamp_ns] = _Ahead(payloads[k], samples[k], IKSample(
                 float(traj.t[k]), traj.q[k], traj.qd[k], traj.qdd[k], r[0], r[1], r[2],
-                int(traj.iterations[k]))
+                int(traj.iterations[k])))
         if error is not None:
             self._prepared_error = (samples[len(traj.t)].stamp_ns, error)
 
     def compute(self, stamp_ns: int, sample: collective.CollectiveSample) -> list:
         t = stamp_ns * 1e-9
-        s = self._prepared.pop(stamp_ns, None)
-        if s is None:
+        ahead = self._prepared.pop(stamp_ns, None)
+        if ahead is not None:
+            s = ahead.solution
+        else:
             if self._prepared_error is not None and self._prepared_error[0] == stamp_ns:
                 error, self._prepared_error = self._prepared_error[1], None
                 raise error
@@ -148,10 +163,8 @@ class IKStage(SampleStage):
         out = [(topics.JOINT_STATES, encode_joint_state(stamp_ns, self.names, s.q, s.qd)),
                (topics.JOINT_KINEMATICS,
                 encode(JointKinematics(stamp_ns, self.names, s.q, s.qd, s.qdd)))]
-        if self.config.markers and (self._next_marker is None
-                                    or stamp_ns >= self._next_marker):
+        if self.config.markers and self._markers.take(stamp_ns):
             out.append((topics.MARKERS, self.markers(stamp_ns, s.q)))
-            self._next_marker = stamp_ns + self._marker_period_ns
         return out
 
     def markers(self, stamp_ns: int, q: np.ndarray):

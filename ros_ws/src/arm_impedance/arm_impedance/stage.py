@@ -23,8 +23,10 @@ optimisation's a_min (f = 0): the same joint torques, a stiffer and more damped 
 fraction of each instant's k_max, so one level means the same thing at every instant and for
 every pilot (docs/decisions.md).
 
-The other samples are only counted: their stamps are read from the header without decoding
-the rest, so the stage costs next to nothing between instants.
+The other samples are only counted (:meth:`ImpedanceStage.due`): the base reads their stamps
+from the header and decodes nothing else of them, so the stage costs next to nothing between
+instants. Of what it computed the stage keeps the last instant, which its diagnostics report
+(:attr:`ImpedanceStage.last_result`), and counts the instants.
 """
 
 from __future__ import annotations
@@ -34,9 +36,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from arm_model import ArmModel
 from arm_model.errors import ArmModelError
-from arm_model.rotations import trunk_recline
+from arm_model.seat import seated_arm
 from arm_pipeline import topics
 from arm_pipeline.codecs import dynamics as joint_state, impedance as codec, kinematics, wire
 from arm_pipeline.errors import MessageContractError
@@ -127,8 +128,7 @@ class ImpedanceStage(SampleStage):
     def __init__(self, config: ImpedanceConfig = ImpedanceConfig()) -> None:
         _check(config)
         super().__init__(config)
-        model = ArmModel.preset(config.preset, config.side)
-        self.model = model.placed(model.shoulder, trunk_recline(config.trunk_pitch_deg))
+        self.model = seated_arm(config.preset, config.side, config.trunk_pitch_deg)
         self.joints = tuple(self.model.joint_names)
         self.muscles = tuple(self.model.muscle_names)
         self.pivot = np.array(config.lever_pivot_m, dtype=float)
@@ -141,8 +141,13 @@ class ImpedanceStage(SampleStage):
         self._period_ns = int(round(config.frozen_period * 1e9))
         self._next_frozen: int | None = self._first_ns if self._period_ns else None
         self._index = 0
-        self.results: list[InstantResult] = []
-        self.negative_instants: list[int] = []
+        self._frozen = False  # whether the sample due() accepted is a frozen instant
+        #: Instants computed, and the last one's result (what the diagnostics report).
+        self.instants = 0
+        self.last_result: InstantResult | None = None
+        #: Instants with a negative eigenvalue of K or R, and the first one's stamp [ns].
+        self.negative_instants = 0
+        self.first_negative_ns: int | None = None
         # compiled code loaded before the node subscribes, not at the first instant
         self._impedance(_WARM_POSTURE, np.zeros(len(self.joints)),
                         np.full(len(self.muscles), 0.05))
@@ -155,31 +160,17 @@ class ImpedanceStage(SampleStage):
         return np.array([e[1] * r[2] - e[2] * r[1], e[2] * r[0] - e[0] * r[2],
                          e[0] * r[1] - e[1] * r[0], e[0], e[1], e[2]])
 
-    # -- decoding: only the stamp unless the sample is computed ------------------------------
-    def decode(self, data: bytes) -> tuple[int, bytes]:
-        stamp = wire.header_stamp(data)
-        if stamp is None:
-            stamp = self._kinematics(data).stamp_ns
-        return stamp, data
-
-    def decode_paired(self, topic: str, data: bytes) -> tuple[int, bytes]:
-        stamp = wire.header_stamp(data)
-        if stamp is None:
-            stamp = self._activations(data)[0]
-        return stamp, data
-
-    def _kinematics(self, data: bytes) -> kinematics.JointKinematics:
-        k = kinematics.decode(data, self.joints)
-        if k.names != self.joints:
-            raise MessageContractError(
-                f"{topics.JOINT_KINEMATICS}: joint names {list(k.names)} are not the arm's "
-                f"{len(self.joints)} joints {list(self.joints)}")
+    # -- decoding (only the samples the schedule computes, and the first) -------------------
+    def decode(self, data: bytes) -> tuple[int, kinematics.JointKinematics]:
+        k = kinematics.decode_arm(data, self.joints)
         if not (np.all(np.isfinite(k.q)) and np.all(np.isfinite(k.qd))):
             raise MessageContractError(f"{topics.JOINT_KINEMATICS}: values are not finite at "
                                        f"{k.stamp_ns * 1e-9:.6f} s")
-        return k
+        return k.stamp_ns, k
 
-    def _activations(self, data: bytes) -> tuple[int, np.ndarray]:
+    def decode_paired(self, topic: str, data: bytes) -> tuple[int, np.ndarray]:
+        """``(stamp_ns, a)`` of an ``/arm/muscle_activations`` message, a (25,) in the model's
+        muscle order."""
         fast = self._activation_layout.read(data)
         if fast is not None:
             stamp, (position, _, _) = fast
@@ -196,35 +187,31 @@ class ImpedanceStage(SampleStage):
         return v.stamp_ns, v.position
 
     # -- the per-sample path -----------------------------------------------------------------
-    def _due(self, stamp_ns: int) -> tuple[bool, bool]:
-        """(computed at this sample, because it is a frozen instant)."""
+    def due(self, stamp_ns: int) -> bool:
+        """Whether the sample is an instant of the schedule (module docstring): every N-th
+        sample, or the first at or after the next frozen instant (which then moves past it)."""
         index, self._index = self._index, self._index + 1
         every = bool(self.config.every_samples) and index % self.config.every_samples == 0
-        frozen = self._next_frozen is not None and stamp_ns >= self._next_frozen
-        if frozen:
+        self._frozen = self._next_frozen is not None and stamp_ns >= self._next_frozen
+        if self._frozen:
             behind = (stamp_ns - self._next_frozen) // self._period_ns + 1
             self._next_frozen += behind * self._period_ns
-        return every or frozen, frozen
+        return every or self._frozen
 
-    def compute(self, stamp_ns: int, sample: tuple[bytes, dict[str, bytes]]) -> list:
-        kin_data, parts = sample
-        first = self._index == 0
-        due, frozen = self._due(stamp_ns)
-        if not due:
-            if first:  # a broken contract shows at the first sample, not at 2.5 s
-                self._kinematics(kin_data)
-                self._activations(parts[topics.MUSCLE_ACTIVATIONS])
-            return []
-        k = self._kinematics(kin_data)
-        _, a = self._activations(parts[topics.MUSCLE_ACTIVATIONS])
-        result = self._impedance(k.q, k.qd, a, stamp_ns)
-        self.results.append(result)
+    def compute(self, stamp_ns: int,
+                sample: tuple[kinematics.JointKinematics, dict[str, np.ndarray]]) -> list:
+        k, parts = sample
+        result = self._impedance(k.q, k.qd, parts[topics.MUSCLE_ACTIVATIONS], stamp_ns)
+        self.instants += 1
+        self.last_result = result
         hand, lever = result.impedance.hand, result.impedance.lever
         # one eigen-decomposition call for both matrices (the property makes two)
         negative = bool(np.linalg.eigvalsh(np.stack([hand.stiffness, hand.damping]))[:, 0]
                         .min() < 0.0)
         if negative:
-            self.negative_instants.append(stamp_ns)
+            self.negative_instants += 1
+            if self.first_negative_ns is None:
+                self.first_negative_ns = stamp_ns
         out = [(topics.IMPEDANCE_LEVER, codec.encode_lever(stamp_ns, (
                    lever.stiffness, lever.damping, lever.inertia, lever.natural_frequency,
                    lever.damping_ratio))),
@@ -234,7 +221,7 @@ class ImpedanceStage(SampleStage):
                                                               stamp_ns, hand.damping))]
         # a report at each frozen instant and at a new negative eigenvalue; the every-N
         # instants in between reach the periodic report (a report costs more than an instant)
-        if frozen or (negative and len(self.negative_instants) == 1):
+        if self._frozen or (negative and self.negative_instants == 1):
             out.append((topics.DIAGNOSTICS, self.report()))
         return out
 
@@ -251,13 +238,12 @@ class ImpedanceStage(SampleStage):
 
     # -- reports -----------------------------------------------------------------------------
     def values(self) -> dict[str, object]:
-        out: dict[str, object] = {**super().values(), "instants": len(self.results),
-                                  "instants_with_negative_eigenvalues":
-                                      len(self.negative_instants),
+        out: dict[str, object] = {**super().values(), "instants": self.instants,
+                                  "instants_with_negative_eigenvalues": self.negative_instants,
                                   "tlam_level": self.config.tlam_level}
-        if not self.results:
+        last = self.last_result
+        if last is None:
             return out
-        last = self.results[-1]
         hand, lever, joint = last.impedance.hand, last.impedance.lever, last.impedance.joint
         out["instant_time"] = last.stamp_ns * 1e-9
         out.update({"k_lever": lever.stiffness, "r_lever": lever.damping,
@@ -288,10 +274,10 @@ class ImpedanceStage(SampleStage):
         if level != "OK":
             return level, message
         if self.negative_instants:
-            first = self.negative_instants[0] * 1e-9
+            first = self.first_negative_ns * 1e-9
             return "WARN", (f"hand stiffness or damping has a negative eigenvalue at "
-                            f"{len(self.negative_instants)} instants (first at {first:.3f} s)")
-        return "OK", f"{len(self.results)} frozen instants linearised"
+                            f"{self.negative_instants} instants (first at {first:.3f} s)")
+        return "OK", f"{self.instants} frozen instants linearised"
 
 
 def _row(impedance: Impedance, i: int) -> Impedance:

@@ -6,23 +6,34 @@ input messages in the same order and write what it returns, so a live bag and a 
 the same bytes. :class:`SampleStage` is the base every stage derives from; it owns what every
 stage does the same way:
 
-- decode the input with the topic's codec (:meth:`SampleStage.decode`), then
-  :meth:`SampleStage.compute`, then canonical serialization of the outputs;
-- the counters (:class:`StageStats`) and the drop count from the stamps (:class:`DropCounter`);
-- periodic diagnostics in sample time and the progress/summary values;
+- read each input message's stamp (:meth:`SampleStage.stamp_of`), check the sample time and
+  count the drops (:class:`DropCounter`), then decode the input with the topic's codec
+  (:meth:`SampleStage.decode`), :meth:`SampleStage.compute`, and serialize the outputs
+  canonically;
+- the counters (:class:`StageStats`);
+- periodic diagnostics in sample time (:class:`~arm_pipeline.decimation.Decimator`) and the
+  progress/summary values;
 - the error report of a sample it cannot process.
 
 A stage's parameters are a dataclass (``Config``, derived from :class:`StageConfig`) whose
 fields become the node's ROS parameters, with the same names, types and defaults.
 
+**Stamps before values.** The base handles a message by its stamp first, read from the header
+without decoding the rest; it decodes a sample only to compute it. A stage that computes only
+some samples (the impedance's frozen instants) says which in :meth:`SampleStage.due`: the
+others are counted, and their bytes never decoded (but the first sample's, so that a broken
+contract shows at once). :meth:`~SampleStage.decode` therefore always decodes, and a stage
+never has to return bytes from it to stay cheap.
+
 **Paired inputs.** A stage may read, besides its input topic, ``paired_inputs``: topics with
 one message per sample *at the same stamps* (the outputs of earlier stages, e.g. the joint
 kinematics and the activations of one sample). :meth:`SampleStage.offer` takes the messages of
-all of them in any interleaving (each topic in stamp order, as its publisher sends it) and
-computes a sample as soon as every one of its parts has arrived, so the live node (which sees
-them in arrival order) and the batch path (which feeds them in production order) compute the
-same samples in the same order. A part that can never be completed (its stamp is older than a
-completed sample: a topic lost that sample) is discarded and counted (``samples_unpaired``).
+all of them in any interleaving (each topic in stamp order, as its publisher sends it), joins
+them by :meth:`~SampleStage.stamp_of` and computes a sample as soon as every one of its parts
+has arrived, so the live node (which sees them in arrival order) and the batch path (which
+feeds them in production order) compute the same samples in the same order. A part that can
+never be completed (its stamp is older than a completed sample: a topic lost that sample) is
+discarded and counted (``samples_unpaired``).
 """
 
 from __future__ import annotations
@@ -30,11 +41,15 @@ from __future__ import annotations
 import dataclasses
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
+from functools import lru_cache
 from typing import Any, ClassVar
 
 from arm_rostools import cdr
+from arm_rostools.msgtypes import message_class
 
 from . import diagnostics as diag
+from .codecs import wire
+from .decimation import Decimator
 from .errors import MessageContractError, PipelineError, SampleTimeError, StageConfigError
 from . import topics
 from .topics import DIAGNOSTICS, TopicContract
@@ -126,10 +141,12 @@ class DropCounter:
 
 
 class SampleStage(ABC):
-    """Base of every pipeline stage: decode -> compute -> encode, with counters and reports.
+    """Base of every pipeline stage: stamp -> decode -> compute -> encode, with counters and
+    reports.
 
     Subclasses set the class attributes and implement :meth:`decode` and :meth:`compute`;
-    they may extend :meth:`values` and :meth:`status` for their diagnostics.
+    they may restrict :meth:`due`, and extend :meth:`values` and :meth:`status` for their
+    diagnostics.
 
     Class attributes:
         name: Node name (also the prefix of log lines), e.g. ``"arm_ik"``.
@@ -161,12 +178,19 @@ class SampleStage(ABC):
         self.config = config
         self.stats = StageStats()
         self.hardware_id = self.name
+        if type(self).stamp_of is SampleStage.stamp_of:
+            for topic in self.input_topics():
+                type_name = self.contract_of(topic).type_name
+                if not _starts_with_header(type_name):
+                    raise StageConfigError(f"stage '{self.name}': {topic} carries {type_name}, "
+                                           "which has no std_msgs/Header to read the stamp "
+                                           "from; the stage must define stamp_of")
+        self._inputs = self.input_topics()
         self._drops = DropCounter(config.sample_rate)
-        self._diagnostics_period_ns = int(round(config.diagnostics_period * 1e9))
-        self._next_diagnostics: int | None = None
+        self._diagnostics = Decimator(int(round(config.diagnostics_period * 1e9)))
         self._current_ns = 0
-        #: Parts of samples waiting for the others: stamp -> {topic: decoded value}.
-        self._pending: dict[int, dict[str, Any]] = {}
+        #: Parts of samples waiting for the others: stamp -> {topic: serialized message}.
+        self._pending: dict[int, dict[str, bytes]] = {}
         self.unpaired = 0
 
     @classmethod
@@ -196,10 +220,31 @@ class SampleStage(ABC):
         return (PipelineError, *cls.errors)
 
     # -- the per-sample path -----------------------------------------------------------------
+    def stamp_of(self, topic: str, data: bytes) -> int:
+        """The stamp [ns] of a serialized message of one of :meth:`input_topics`.
+
+        The base pairs, orders and schedules samples by it before anything is decoded.
+        Default: the std_msgs/Header stamp read in place (:func:`.codecs.wire.header_stamp`);
+        a message that is not plain little-endian CDR is decoded for it. A stage reading a
+        type without a leading header defines its own (the base refuses it otherwise)."""
+        stamp_ns = wire.header_stamp(data)
+        if stamp_ns is None:
+            stamp_ns = self._decode(topic, data)[0]
+        return stamp_ns
+
+    def due(self, stamp_ns: int) -> bool:
+        """Whether the sample at ``stamp_ns`` is computed; called once per sample, in stamp
+        order, after its time was checked. A sample that is not due is counted (received,
+        processed, drops, the periodic diagnostics) but neither computed nor decoded, except
+        the first one: it is decoded so that a broken contract shows at once. Default: every
+        sample."""
+        return True
+
     @abstractmethod
     def decode(self, data: bytes) -> tuple[int, Any]:
         """``(stamp_ns, sample)`` of one serialized input message (raise
-        MessageContractError for one that breaks the input topic's contract)."""
+        MessageContractError for one that breaks the input topic's contract); the stamp is
+        :meth:`stamp_of`'s (a message whose decoded stamp differs breaks the contract)."""
 
     @abstractmethod
     def compute(self, stamp_ns: int, sample: Any) -> list[tuple[str, Any]]:
@@ -219,70 +264,87 @@ class SampleStage(ABC):
                                   "decode them")
 
     def process(self, data: bytes) -> Outputs:
-        """Decode, compute and serialize one input message; periodic diagnostics appended.
-        (A stage with paired inputs: :meth:`offer` of the input topic.)
+        """:meth:`offer` of a message of the input topic (the whole sample of a stage without
+        paired inputs)."""
+        return self.offer(self.input_topic, data)
+
+    def offer(self, topic: str, data: bytes) -> Outputs:
+        """One serialized message of any of :meth:`input_topics`; the outputs of the sample it
+        completes, periodic diagnostics appended (none while the sample's other parts are
+        missing). For a stage with paired inputs, :meth:`compute` gets ``(input sample,
+        {paired topic: value})``.
 
         Raises:
             One of :meth:`sample_errors`: nothing of that sample is returned;
-            :meth:`error_report` gives the diagnostics to publish.
+            :meth:`error_report` gives the diagnostics to publish. Also for a message of a
+            topic the stage does not read, or a second message of one topic at one stamp.
         """
-        if self.paired_inputs:
-            return self.offer(self.input_topic, data)
-        self.stats.received += 1
-        stamp_ns, sample = self.decode(data)
-        return self._complete(stamp_ns, sample)
-
-    def offer(self, topic: str, data: bytes) -> Outputs:
-        """One message of any of :meth:`input_topics`; the outputs of the sample it completes
-        (none while the sample's other parts are missing). For a stage with paired inputs,
-        :meth:`compute` gets ``(input sample, {paired topic: value})``.
-
-        Raises:
-            As :meth:`process`; also for a message of a topic the stage does not read.
-        """
-        if not self.paired_inputs:
-            if topic != self.input_topic:
-                raise MessageContractError(f"stage '{self.name}' does not read {topic}")
-            return self.process(data)
+        if topic not in self._inputs:
+            raise MessageContractError(f"stage '{self.name}' does not read {topic}")
         if topic == self.input_topic:
             self.stats.received += 1
-            stamp_ns, value = self.decode(data)
-        elif topic in self.paired_inputs:
-            stamp_ns, value = self.decode_paired(topic, data)
-        else:
-            raise MessageContractError(f"stage '{self.name}' does not read {topic}")
-        parts = self._pending.setdefault(stamp_ns, {})
-        if topic in parts:
-            raise MessageContractError(f"{topic}: a second message at "
-                                       f"{stamp_ns * 1e-9:.6f} s")
-        parts[topic] = value
-        if len(parts) <= len(self.paired_inputs):
-            return []
-        del self._pending[stamp_ns]
-        # every topic arrives in stamp order, so a part older than this sample stays alone
-        stale = [t for t in self._pending if t < stamp_ns]
-        for t in stale:
-            del self._pending[t]
-        self.unpaired += len(stale)
-        primary = parts.pop(self.input_topic)
-        return self._complete(stamp_ns, (primary, parts))
+        stamp_ns = self.stamp_of(topic, data)
+        if not self.paired_inputs:
+            return self._complete(stamp_ns, {topic: data})
+        parts = self._pair(topic, stamp_ns, data)
+        return [] if parts is None else self._complete(stamp_ns, parts)
 
     @property
     def pending(self) -> int:
         """Samples of which some parts arrived and others not yet."""
         return len(self._pending)
 
-    def _complete(self, stamp_ns: int, sample: Any) -> Outputs:
+    def _pair(self, topic: str, stamp_ns: int, data: bytes) -> dict[str, bytes] | None:
+        """Every part of the sample at ``stamp_ns`` once ``data`` completes it, else None."""
+        parts = self._pending.setdefault(stamp_ns, {})
+        if topic in parts:
+            raise MessageContractError(f"{topic}: a second message at "
+                                       f"{stamp_ns * 1e-9:.6f} s")
+        parts[topic] = data
+        if len(parts) < len(self._inputs):
+            return None
+        del self._pending[stamp_ns]
+        # every topic arrives in stamp order, so a part older than this sample stays alone
+        stale = [t for t in self._pending if t < stamp_ns]
+        for t in stale:
+            del self._pending[t]
+        self.unpaired += len(stale)
+        return parts
+
+    def _complete(self, stamp_ns: int, parts: dict[str, bytes]) -> Outputs:
+        """Check the sample's time, decode and compute it if it is due, count it."""
         self._current_ns = stamp_ns
         self._drops.observe(stamp_ns)
         self.stats.drops = self._drops.drops
-        outputs = [(topic, msg if isinstance(msg, bytes) else cdr.serialize(msg))
-                   for topic, msg in self.compute(stamp_ns, sample)]
+        outputs: Outputs = []
+        if self.due(stamp_ns):
+            outputs = [(topic, msg if isinstance(msg, bytes) else cdr.serialize(msg))
+                       for topic, msg in self.compute(stamp_ns, self._sample(stamp_ns, parts))]
+        elif not self.stats.processed:
+            self._sample(stamp_ns, parts)  # the first sample's contract, not the first due one's
         self.stats.processed += 1
-        if self._next_diagnostics is None or stamp_ns >= self._next_diagnostics:
+        if self._diagnostics.take(stamp_ns):
             outputs.append((DIAGNOSTICS, self.report()))
-            self._next_diagnostics = stamp_ns + self._diagnostics_period_ns
         return outputs
+
+    def _sample(self, stamp_ns: int, parts: dict[str, bytes]) -> Any:
+        """What :meth:`compute` gets: the decoded input, with the decoded paired parts."""
+        primary = self._decoded(self.input_topic, parts[self.input_topic], stamp_ns)
+        if not self.paired_inputs:
+            return primary
+        return primary, {t: self._decoded(t, parts[t], stamp_ns) for t in self.paired_inputs}
+
+    def _decoded(self, topic: str, data: bytes, stamp_ns: int) -> Any:
+        decoded_ns, value = self._decode(topic, data)
+        if decoded_ns != stamp_ns:
+            raise MessageContractError(f"{topic}: the message decodes to the stamp "
+                                       f"{decoded_ns} ns, its header says {stamp_ns} ns")
+        return value
+
+    def _decode(self, topic: str, data: bytes) -> tuple[int, Any]:
+        if topic == self.input_topic:
+            return self.decode(data)
+        return self.decode_paired(topic, data)
 
     # -- reports -----------------------------------------------------------------------------
     @property
@@ -327,6 +389,13 @@ class SampleStage(ABC):
         if self.paired_inputs:
             text += f", unpaired {self.unpaired}, incomplete at the end {self.pending}"
         return text
+
+
+@lru_cache(maxsize=None)
+def _starts_with_header(type_name: str) -> bool:
+    """Whether a message type's first field is a std_msgs/Header (its stamp at bytes 4-12)."""
+    fields = message_class(type_name).get_fields_and_field_types()
+    return next(iter(fields.items()), None) == ("header", "std_msgs/Header")
 
 
 __all__ = ["DropCounter", "MessageContractError", "Outputs", "SampleStage", "StageConfig",

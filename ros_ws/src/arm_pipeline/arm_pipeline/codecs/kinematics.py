@@ -109,6 +109,23 @@ def decode(data: bytes, names: tuple[str, ...] | None = None) -> JointKinematics
     return JointKinematics(stamp_ns, tuple(names), q, qd, qdd)
 
 
+def decode_arm(data: bytes, joints: tuple[str, ...]) -> JointKinematics:
+    """:func:`decode` for a reader that knows the arm: the message must name exactly
+    ``joints``, in order (the stages after the IK compute with their own model's joints and
+    would otherwise read another arm's angles as theirs).
+
+    Raises:
+        MessageContractError: Other names, another count or another order, or bytes that
+            are not a ``/arm/joint_kinematics`` message.
+    """
+    k = decode(data, joints)
+    if k.names != joints:
+        raise MessageContractError(
+            f"{JOINT_KINEMATICS}: joint names {list(k.names)} are not the arm's "
+            f"{len(joints)} joints {list(joints)}")
+    return k
+
+
 def _decode_any(data: bytes) -> JointKinematics:
     try:
         msg = deserialize_message(bytes(data), JointTrajectory)
