@@ -297,3 +297,19 @@ def test_custom_data_file_entries_reach_metadata_and_bad_files_are_one_line(tmp_
         bad.write_text(text)
         with pytest.raises(BagError, match="custom-data-file"):
             _custom_data_file("out", str(bad))
+
+
+def test_custom_data_items_override_the_file_and_must_be_key_value(tmp_path):
+    """What ``arm record`` hands the library as ``custom_metadata``: the file's entries, then
+    the ``--custom-data`` items over them (a value may hold ``=``)."""
+    from arm_rostools.bags.errors import BagError
+    from arm_rostools.cli.record import custom_metadata
+
+    entries = tmp_path / "custom.yaml"
+    entries.write_text("a: from file\nb: kept\n")
+    assert custom_metadata("out", str(entries), ["a=given", "c=x=y"]) == {
+        "a": "given", "b": "kept", "c": "x=y"}
+    assert custom_metadata("out", None, []) == {}
+    for bad in ("novalue", "=value"):
+        with pytest.raises(BagError, match=f"--custom-data '{bad}' is not KEY=VALUE"):
+            custom_metadata("out", None, [bad])

@@ -1,7 +1,10 @@
 """The `arm` command-line tool: one command over the pipeline's verbs (this package, one
 module per verb) and the generic tooling's (``arm_rostools.cli``).
 
-Every verb module has a `register(subparsers)` function.
+Every verb module has a `register(subparsers)` function and imports its library (rclpy, the
+numeric stack, matplotlib, mcap) in its handler, so that building the parser (`arm --help`,
+and the start of every `arm` process) stays light; `tests/test_architecture.py` lists what it
+must not import.
 Errors caused by bad input (model data, logs, bags, graphs) are exceptions of the projects'
 error types; they end as one line `arm: error: ...` on stderr and exit code 2, no traceback.
 """
