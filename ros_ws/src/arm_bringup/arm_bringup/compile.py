@@ -13,11 +13,46 @@ import importlib
 import shutil
 import sys
 import time
+from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-#: (package, module with warm_up()) for every package with kernels, upstream first.
-WARM_UPS = (("arm_model", "arm_model.warmup"), ("arm_ik", "arm_ik.warmup"),
-            ("arm_dynamics", "arm_dynamics.warmup"), ("arm_impedance", "arm_impedance.warmup"))
+if TYPE_CHECKING:  # numba is imported where a kernel set is loaded, not with this module
+    from arm_model.kernels.jit import KernelSet
+
+
+@dataclass(frozen=True)
+class KernelPackage:
+    """One package with numba kernels: its :class:`~arm_model.kernels.jit.KernelSet` and the
+    module whose ``warm_up()`` compiles them (calling every kernel with the argument types its
+    callers use).
+
+    Attributes:
+        name: The package (names the kernel set and its cache folder).
+        kernel_set: ``"module:attribute"`` of its ``KernelSet`` (``pkg.kernels.jit:kernel``).
+        warm_up: The module with ``warm_up()`` (``pkg.warmup``).
+    """
+
+    name: str
+    kernel_set: str
+    warm_up: str
+
+    @classmethod
+    def of(cls, package: str) -> KernelPackage:
+        """The entry of a package laid out as every package with kernels is."""
+        return cls(package, f"{package}.kernels.jit:kernel", f"{package}.warmup")
+
+    def load(self) -> KernelSet:
+        module, _, attribute = self.kernel_set.partition(":")
+        return getattr(importlib.import_module(module), attribute)
+
+
+#: Every package with kernels, upstream first: the one list the compile, the cache check and
+#: the pruning of stale caches all read (a kernel set compiled but missing here would have its
+#: cache removed right after the compile).
+KERNELS: tuple[KernelPackage, ...] = tuple(KernelPackage.of(p) for p in (
+    "arm_model", "arm_ik", "arm_dynamics", "arm_impedance"))
 
 
 def _warm(module: str) -> float:
@@ -26,19 +61,10 @@ def _warm(module: str) -> float:
     return time.perf_counter() - start
 
 
-def _kernel_sets():
-    from arm_dynamics.kernels.jit import kernel as dynamics_kernels
-    from arm_ik.kernels.jit import kernel as ik_kernels
-    from arm_impedance.kernels.jit import kernel as impedance_kernels
-    from arm_model.kernels.jit import kernel as model_kernels
-
-    return (model_kernels, ik_kernels, dynamics_kernels, impedance_kernels)
-
-
-def missing() -> list[str]:
+def missing(table: Sequence[KernelPackage] = KERNELS) -> list[str]:
     """Names of the kernel sets with no cache for their current sources (never compiled, or
     edited since: the cache folder is named after a digest of the sources)."""
-    return [k.name for k in _kernel_sets()
+    return [k.name for k in (e.load() for e in table)
             if not (k.cache_dir.is_dir() and any(k.cache_dir.rglob("*.nbi")))]
 
 
@@ -54,11 +80,12 @@ def ensure_compiled(stream=sys.stderr) -> None:
             raise RuntimeError("the numba kernels did not compile")
 
 
-def _prune() -> list[str]:
-    """Remove cache folders whose digest is not a current one; return their names."""
+def _prune(table: Sequence[KernelPackage] = KERNELS) -> list[str]:
+    """Remove the cache folders that are not a current one of ``table``'s kernel sets;
+    return their names."""
     from arm_model.kernels.jit import cache_root
 
-    keep = {k.cache_dir.name for k in _kernel_sets()}
+    keep = {e.load().cache_dir.name for e in table}
     root = cache_root()
     removed = []
     if root.is_dir():
@@ -69,19 +96,59 @@ def _prune() -> list[str]:
     return removed
 
 
-def main() -> int:
-    start = time.perf_counter()
-    try:
-        with ProcessPoolExecutor(max_workers=len(WARM_UPS)) as pool:
-            futures = [(name, pool.submit(_warm, module)) for name, module in WARM_UPS]
-            times = {name: f.result() for name, f in futures}
-    except Exception as exc:  # a compile error: say which, no traceback wall
-        print(f"arm_bringup.compile: kernel compile failed: {type(exc).__name__}: {exc}",
-              file=sys.stderr)
-        return 1
-    removed = _prune()
+def upstream(entry: KernelPackage) -> list[KernelSet]:
+    """The kernel sets ``entry``'s kernels call: the other ``KernelSet`` objects its kernel-set
+    module binds (each ``kernels/jit.py`` imports the sets it passes as ``upstream``)."""
+    from arm_model.kernels.jit import KernelSet
+
+    own = entry.load()
+    module = importlib.import_module(entry.kernel_set.partition(":")[0])
+    found = {id(v): v for v in vars(module).values() if isinstance(v, KernelSet) and v is not own}
+    return list(found.values())
+
+
+def waves(table: Sequence[KernelPackage] = KERNELS) -> list[list[KernelPackage]]:
+    """``table`` in compile waves: each set after the sets it calls, whose machine code it
+    then loads from the cache instead of compiling it again in its own process."""
+    wave_of: dict[str, int] = {}
+    for entry in table:  # upstream first
+        ups = [wave_of[u.name] for u in upstream(entry) if u.name in wave_of]
+        wave_of[entry.name] = 1 + max(ups, default=-1)
+    out: list[list[KernelPackage]] = [[] for _ in range(max(wave_of.values(), default=-1) + 1)]
+    for entry in table:
+        out[wave_of[entry.name]].append(entry)
+    return out
+
+
+class CompileError(RuntimeError):
+    """A warm-up failed: which package, and why."""
+
+
+def _compile(table: Sequence[KernelPackage]) -> dict[str, float]:
+    """Run the warm-ups, wave after wave, each wave's in parallel processes; seconds each."""
+    times: dict[str, float] = {}
+    for wave in waves(table):
+        with ProcessPoolExecutor(max_workers=len(wave)) as pool:
+            futures = [(e.name, pool.submit(_warm, e.warm_up)) for e in wave]
+            for name, future in futures:
+                try:
+                    times[name] = future.result()
+                except Exception as exc:
+                    raise CompileError(f"{name}: {type(exc).__name__}: {exc}") from exc
+    return times
+
+
+def main(table: Sequence[KernelPackage] = KERNELS) -> int:
+    """Compile ``table``'s kernels, prune the stale caches; 0, or 1 if a compile failed."""
     from arm_model.kernels.jit import cache_root
 
+    start = time.perf_counter()
+    try:
+        times = _compile(table)
+    except CompileError as exc:  # a compile error: say which, no traceback wall
+        print(f"arm_bringup.compile: kernel compile failed: {exc}", file=sys.stderr)
+        return 1
+    removed = _prune(table)
     parts = ", ".join(f"{name} {t:.1f} s" for name, t in times.items())
     print(f"kernels ready in {time.perf_counter() - start:.1f} s ({parts}; cache {cache_root()}"
           + (f"; removed {len(removed)} stale" if removed else "") + ")")

@@ -13,16 +13,17 @@ exist. Every pipeline topic is reliable with a queue deep enough for a whole tra
 loses nothing; the run waits until the last stage has processed every input sample (its
 progress diagnostics). Drops are not assumed away: the recorded bag is counted afterwards, and
 a per-sample topic with fewer messages than the input (or a node that died) fails the run
-(exit 1) and says which.
+(exit 1) and says which. How the run is followed and judged (one exit-code policy: a node
+launched with ``on_exit="ignore"``, the Foxglove viewer, never fails it) is
+:class:`~arm_bringup.supervisor.RunSupervisor`'s.
 """
 
 from __future__ import annotations
 
-import signal
 import sys
 import tempfile
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from datetime import datetime
 from pathlib import Path
@@ -31,7 +32,7 @@ from typing import Any
 import yaml
 
 from arm_rostools.bags import BagReader
-from arm_rostools.launch import Graph, NodeSpec
+from arm_rostools.launch import Graph, GraphRun, NodeSpec
 from arm_rostools.ros_env import DomainLease
 
 from .compile import ensure_compiled
@@ -40,9 +41,13 @@ from .inputs import read_collective
 from .monitor import RunMonitor
 from .progress import Progress
 from .run_stats import RunStats, analyse, latency_lines
-from .stages import PIPELINE, Pipeline, run_metadata, settings as run_settings
+from .stages import PIPELINE, Pipeline, run_metadata
+from .stages import settings as run_settings
+from .supervisor import RunSupervisor, State, Timeouts, Verdict
 
 RECORDER_NODE = "arm_recorder"
+#: Seconds between two polls of the run's supervisor.
+POLL_S = 0.05
 
 
 class RunError(ArmBringupError):
@@ -63,6 +68,8 @@ class RunSummary:
     problems: list[str] = field(default_factory=list)
     #: Latencies and key results read back from the bag (None when there is no bag).
     stats: RunStats | None = None
+    #: What went wrong without failing the run (a node launched with on_exit "ignore" exited).
+    warnings: list[str] = field(default_factory=list)
 
     @property
     def real_time_factor(self) -> float:
@@ -86,6 +93,7 @@ class RunSummary:
                 lines.append(f"  {topic:<26} {n:>9} {'':>9} {'':>8}")
         if self.stats is not None:
             lines += self.stats.results.lines() + latency_lines(self.stats.latencies)
+        lines += [f"  warning: {w}" for w in self.warnings]
         lines.append("  result: " + ("OK, no samples dropped" if not self.problems
                                      else "FAILED: " + "; ".join(self.problems)))
         return "\n".join(lines)
@@ -104,7 +112,9 @@ def build_graphs(input_path: Path, output: Path, rate: float, settings: Mapping[
                         stop_last=True)
     stages = [NodeSpec(entry.name, **entry.node_launch(),
                        parameters=entry.parameters_for(settings)) for entry in pipeline.entries]
-    player = NodeSpec("player", module="arm_rostools.play", on_exit="ignore",
+    # "shutdown": the player ends by itself once its last samples are acknowledged; a
+    # non-zero exit fails the run (the exit-code policy: arm_bringup.supervisor)
+    player = NodeSpec("player", module="arm_rostools.play", on_exit="shutdown",
                       parameters={"bag": str(input_path), "rate": float(rate),
                                   # the first stage and the recorder
                                   "wait_for_subscribers": 2,
@@ -119,36 +129,65 @@ def build_graphs(input_path: Path, output: Path, rate: float, settings: Mapping[
             Graph([player], name="arm run player"))
 
 
-def _wait_until_ready(monitor: RunMonitor, pipeline: Pipeline, graph_run,
-                      timeout: float = 60.0) -> None:
-    """Until the recorder subscribes to every stage output and every stage's diagnostics
-    publisher is matched with the monitor."""
+def _pipeline_ready(monitor: RunMonitor, pipeline: Pipeline) -> Callable[[], bool]:
+    """Whether the recorder subscribes to every stage output, every stage's diagnostics
+    publisher is matched with the monitor and the stages reading the input subscribe to it."""
     outputs = [t for t in pipeline.topics() if t != pipeline.input_topic]
     # the stages reading the input, by name: the player's subscriber count alone could be met
     # by a viewer (the Foxglove bridge) before them
     readers = [e.name for e in pipeline.entries
                if pipeline.input_topic in e.stage_type.input_topics()]
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if graph_run.result is not None:
-            return
-        if monitor.publishers_matched() >= len(pipeline.entries) and all(
-                monitor.subscribed_by(t, RECORDER_NODE) for t in outputs) and all(
-                monitor.subscribed_by(pipeline.input_topic, r) for r in readers):
-            return
-        time.sleep(0.05)
-    raise RunError(f"the pipeline did not come up within {timeout:g} s (recorder and stage "
-                   "subscriptions not discovered)")
+
+    def ready() -> bool:
+        return (monitor.publishers_matched() >= len(pipeline.entries)
+                and all(monitor.subscribed_by(t, RECORDER_NODE) for t in outputs)
+                and all(monitor.subscribed_by(pipeline.input_topic, r) for r in readers))
+
+    return ready
 
 
-def _drops(monitor: RunMonitor, names: list[str]) -> int:
-    """Input samples the stages reported missing, summed (their ``samples_dropped``)."""
-    total = 0
-    for name in names:
-        report = monitor.latest(name)
-        if report is not None:
-            total += int(report.values.get("samples_dropped", 0))
-    return total
+@dataclass
+class _Started:
+    """What a run started, for the caller to stop however the run ends."""
+
+    runs: list[GraphRun] = field(default_factory=list)
+    bar: Progress | None = None
+
+
+def _show(bar: Progress | None, verdict: Verdict, period_s: float) -> None:
+    """The progress bar: samples through the last stage, real-time factor, drops."""
+    if bar is None:
+        return
+    streaming = verdict.streaming_s
+    rtf = (verdict.processed * period_s / streaming
+           if streaming is not None and streaming > 0.5 else None)
+    bar.update(verdict.processed, (f"RTF {rtf:.2f}, " if rtf is not None else "")
+               + f"{verdict.dropped} dropped")
+
+
+def _follow(supervisor: RunSupervisor, player_graph: Graph, domain_id: int,
+            started: _Started, bar_factory: Callable[[], Progress | None],
+            period_s: float) -> Verdict:
+    """Poll the supervisor until its verdict is final, acting on each state: start the
+    player (and the progress bar) once the graph is up, stop the player when a required node
+    died."""
+    while True:
+        verdict = supervisor.poll()
+        _show(started.bar, verdict, period_s)
+        if verdict.final:
+            return verdict
+        if verdict.state is State.READY:
+            player_run = player_graph.start(domain_id)
+            started.runs.append(player_run)
+            supervisor.input_started(player_graph, player_run)
+            started.bar = bar_factory()
+        elif verdict.state is State.STOPPING and len(started.runs) > 1 \
+                and started.runs[-1].result is None:
+            # stop feeding the graph now, or the recorder keeps taking input until playback
+            # ends before it can close the bag; the graph stops itself (the other stages
+            # killed, the recorder closing its bag)
+            started.runs[-1].kill()
+        time.sleep(POLL_S)
 
 
 def run(input_path: str | Path, output: str | Path | None = None, *, rate: float = 1.0,
@@ -202,98 +241,48 @@ def run(input_path: str | Path, output: str | Path | None = None, *, rate: float
     if extra_nodes:
         graph = Graph([*graph.nodes, *extra_nodes], name=graph.name)
     stage_types = [e.stage_type for e in pipeline.entries]
-    last = stage_types[-1].diagnostic_name
-    problems: list[str] = []
     with DomainLease() as lease:
         print(f"arm run: ROS_DOMAIN_ID={lease.domain_id}: player -> "
               f"{' -> '.join(pipeline.stage_names)} -> recorder, {n} samples at rate {rate:g}",
               file=out, flush=True)
         monitor = RunMonitor(lease.domain_id, [t.diagnostic_name for t in stage_types])
-        graph_run = player_run = None
-        bar: Progress | None = None
+        supervisor = RunSupervisor(n, stage_types[-1].diagnostic_name, monitor,
+                                   ready=_pipeline_ready(monitor, pipeline),
+                                   per_sample=pipeline.per_sample_topics(),
+                                   last_stage_label=pipeline.stage_names[-1],
+                                   timeouts=Timeouts(stall=stall_timeout))
+        started = _Started()
+        period_s = src.duration_s / (n - 1) if n > 1 else 0.0
         try:
-            start = time.monotonic()
             # a dead node fails the run: the other stages are terminated at once, the recorder
             # (stop_last) still closes its bag
-            graph_run = graph.start(lease.domain_id, fail_fast=True)
-            _wait_until_ready(monitor, pipeline, graph_run)
-            player_run = player_graph.start(lease.domain_id)
-            last_done, last_change = -1, time.monotonic()
-            first_output = None
-            names = [t.diagnostic_name for t in stage_types]
-            bar = Progress(n, "arm run", out) if progress else None
-            period_s = src.duration_s / (n - 1) if n > 1 else 0.0
-            while True:
-                done = monitor.processed(last)
-                if bar is not None:
-                    now = time.monotonic()
-                    rtf = (done * period_s / (now - first_output)
-                           if first_output is not None and now > first_output + 0.5 else None)
-                    bar.update(done, (f"RTF {rtf:.2f}, " if rtf is not None else "")
-                               + f"{_drops(monitor, names)} dropped")
-                errors = monitor.errors()
-                if errors:
-                    problems += [f"{name.split(':')[0]}: {message}" for name, message in errors]
-                    break
-                if done and first_output is None:
-                    first_output = time.monotonic()
-                if done >= n:
-                    break
-                if graph_run.result is None and any(
-                        graph_run.exit_code(e.name) is not None for e in pipeline.entries):
-                    # a stage died: stop feeding the graph now, or the recorder keeps taking
-                    # input until playback ends before it can close the bag; the graph stops
-                    # itself (the other stages killed, the recorder closing its bag)
-                    if player_run.exit_code("player") is None:
-                        player_run.kill()
-                    graph_run.wait(60.0)
-                if graph_run.result is not None:
-                    problems.append(f"node '{graph_run.result.failed_node}' stopped: "
-                                    f"{graph_run.result.reason}")
-                    break
-                player_code = player_run.exit_code("player")
-                if player_code not in (None, 0):
-                    problems.append(f"player exited with code {player_code}")
-                    break
-                if done != last_done:
-                    last_done, last_change = done, time.monotonic()
-                elif time.monotonic() - last_change > stall_timeout:
-                    problems.append(f"no progress for {stall_timeout:g} s at {done}/{n} "
-                                    f"samples processed by {pipeline.stage_names[-1]}")
-                    break
-                time.sleep(0.05)
-            end = time.monotonic()
-            wall = end - start
-            # The player ends by itself once its last samples are acknowledged; stopping it
-            # earlier would report a signal instead of its summary.
-            deadline = time.monotonic() + 30.0
-            while not problems and player_run.exit_code("player") is None \
-                    and time.monotonic() < deadline:
-                time.sleep(0.05)
-            streaming = end - first_output if first_output is not None else float("nan")
+            started.runs.append(graph.start(lease.domain_id, fail_fast=True))
+            supervisor.watch(graph, started.runs[0])
+            try:
+                verdict = _follow(supervisor, player_graph, lease.domain_id, started,
+                                  lambda: Progress(n, "arm run", out) if progress else None,
+                                  period_s)
+            except KeyboardInterrupt:
+                supervisor.interrupt()
+                print(f"arm run: {'; '.join(supervisor.poll().problems)}; stopping the graph "
+                      f"(the bag so far: {output})", file=out, flush=True)
+                raise
+            if verdict.state is State.TIMED_OUT:
+                raise RunError(verdict.problems[0])
         finally:
-            if bar is not None:
-                bar.close()
+            if started.bar is not None:
+                started.bar.close()
             scratch.cleanup()
-            results = [r.stop("run complete") for r in (player_run, graph_run) if r is not None]
+            # the player first: its graph feeds the other
+            results = [r.stop("run complete") for r in reversed(started.runs)]
             monitor.close()
-        failed = bool(problems)
-        for result in results:
-            for name, code in result.exit_codes.items():
-                # after a failure the other stages are killed on purpose (fail_fast)
-                if code not in (0, None) and not (failed and code == -signal.SIGKILL
-                                                  and name != graph_run.result.failed_node):
-                    problems.append(f"{name} exited with code {code}")
-    counts = {}
-    stats = None
+    counts = stats = None
     if (output / "metadata.yaml").exists():
         counts = {t.name: t.count for t in BagReader(output).topics}
         stats = analyse(output, pipeline)
-    else:
-        problems.append(f"{output}: no finished bag (recorder did not close it)")
-    per_sample = pipeline.per_sample_topics()
-    for topic in per_sample:
-        if counts.get(topic, 0) != n:
-            problems.append(f"{topic}: {counts.get(topic, 0)} of {n} samples recorded")
-    return RunSummary(output, lease.domain_id, n, counts, src.duration_s, wall, streaming,
-                      pipeline.topics(), per_sample, problems, stats)
+    final = supervisor.conclude(results, counts, bag=str(output))
+    streaming = final.streaming_s if final.streaming_s is not None else float("nan")
+    return RunSummary(output, lease.domain_id, n, counts or {}, src.duration_s,
+                      supervisor.wall_s, streaming, pipeline.topics(),
+                      pipeline.per_sample_topics(), list(final.problems), stats,
+                      list(final.warnings))

@@ -49,6 +49,15 @@ class RunMonitor:
         report = self.latest(name)
         return report.processed if report is not None else 0
 
+    def dropped(self) -> int:
+        """Input samples the stages reported missing, summed (their ``samples_dropped``)."""
+        total = 0
+        for name in self.names:
+            report = self.latest(name)
+            if report is not None:
+                total += int(report.values.get("samples_dropped", 0))
+        return total
+
     def errors(self) -> list[tuple[str, str]]:
         """``(stage diagnostic name, message)`` of every stage that reported ERROR."""
         with self._background.lock:
