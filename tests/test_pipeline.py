@@ -64,6 +64,25 @@ def test_the_description_derives_topics_checks_and_errors(extended):
     assert PIPELINE.topics() == extended.topics()[:-1]  # the default is untouched
 
 
+def test_the_added_stage_follows_the_documented_steps(extended):
+    """docs/architecture.md, "Adding a stage": what applies to a stage without kernels."""
+    from arm_bringup.compile import KERNELS
+    from arm_bringup.stages import settings
+
+    last = extended.entries[-1]
+    stage = last.stage_type
+    # 1: its own topic's contract, declared by the stage
+    assert [c.name for c in stage.contracts] == [PASSTHROUGH]
+    # 2: no node module of its own: the generic runner with the stage path
+    assert last.node_launch()["module"] == "arm_pipeline.node"
+    # 3: no kernels, so no entry in the kernel table (nothing for the compile to keep)
+    assert stage.__module__.split(".")[0] not in {e.name for e in KERNELS}
+    # 4: the run settings reach only the Config fields a stage declares: none here
+    assert last.parameters_for(settings()) == {}
+    # 5: the last stage reads a per-sample topic (the run follows its samples_processed)
+    assert all(extended.contract(t).per_sample for t in stage.input_topics())
+
+
 def test_a_stage_whose_input_nobody_produces_is_refused(extended):
     with pytest.raises(PipelineDescriptionError, match="reads /arm/joint_kinematics, which "
                                                        "no earlier stage produces"):
