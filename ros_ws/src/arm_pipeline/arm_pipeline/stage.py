@@ -349,7 +349,8 @@ class SampleStage(ABC):
     # -- reports -----------------------------------------------------------------------------
     @property
     def last_stamp_ns(self) -> int | None:
-        """Stamp of the last sample that reached :meth:`compute` (None before the first)."""
+        """Stamp of the last sample whose time was checked: computed, or counted only (not
+        :meth:`due`), or failed afterwards (None before the first)."""
         return self._drops.last_ns
 
     def values(self) -> dict[str, object]:
