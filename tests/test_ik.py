@@ -7,6 +7,10 @@ tests' oracle (tests/oracle): it checks the method. The arm runs through the com
 
 import numpy as np
 import pytest
+from oracle import oracle_model
+from oracle.chains import ArmHandChain, PlanarChain
+from oracle.solver import IKWeights as OracleWeights
+from oracle.solver import RedundantIK
 
 from arm_ik.cockpit import Pose, load_cockpit
 from arm_ik.errors import IKConvergenceError, TrajectoryJumpError, UnreachableTargetError
@@ -14,10 +18,6 @@ from arm_ik.solver import IKWeights, solve_kkt
 from arm_ik.springs import ErgonomicSprings
 from arm_ik.tracker import LeverIK
 from arm_model import ArmModel
-from oracle import oracle_model
-from oracle.chains import ArmHandChain, PlanarChain
-from oracle.solver import IKWeights as OracleWeights
-from oracle.solver import RedundantIK
 
 THESIS_Q0 = np.array([np.pi / 6, np.pi / 6, np.pi / 6])  # Table 7: absolute pi/6, pi/3, pi/2
 
@@ -65,7 +65,8 @@ def test_planar_chain_derivatives():
 def test_planar_initial_configuration_matches_thesis_eq_3_31():
     ch = PlanarChain.thesis_table7()
     l2 = 0.32  # 2L
-    expected = [l2 * (np.cos(np.pi / 6) + np.cos(np.pi / 3)), l2 * (np.sin(np.pi / 6) + np.sin(np.pi / 3)) + l2]
+    expected = [l2 * (np.cos(np.pi / 6) + np.cos(np.pi / 3)),
+                l2 * (np.sin(np.pi / 6) + np.sin(np.pi / 3)) + l2]
     assert np.allclose(ch.end_point(THESIS_Q0), expected, atol=1e-15)
 
 
@@ -78,7 +79,8 @@ def test_isotropic_springs_give_the_minimum_norm_step(chain_name):
         target = chain.end_point(q0) + [0.01, -0.02]
     else:
         arm = ArmModel.preset("collective_pilot", "left")
-        chain, q0 = ArmHandChain(oracle_model(arm), passive_muscles=False), np.radians([-30, 80, -20, -40, 60, 10, 5])
+        chain = ArmHandChain(oracle_model(arm), passive_muscles=False)
+        q0 = np.radians([-30, 80, -20, -40, 60, 10, 5])
         p, r = arm.hand_pose(q0)
         target = Pose(p + [0.004, -0.003, 0.005], r)
     springs = ErgonomicSprings.from_limits(np.c_[q0 - 1.0, q0 + 1.0], linear=3.7, power=0.0)
@@ -130,7 +132,8 @@ def collective_run():
     """2 s of a +-2 deg, 0.5 Hz lever motion at 1 kHz through the three levels."""
     cockpit = load_cockpit("collective")
     ik = LeverIK(ArmModel.preset("collective_pilot", "left"), cockpit)
-    q0 = ik.initial_posture(cockpit.reference_angle, np.radians([-34.5, 88, -21.3, -30, 49.6, 21.5, 2.8]))
+    q0 = ik.initial_posture(cockpit.reference_angle,
+                            np.radians([-34.5, 88, -21.3, -30, 49.6, 21.5, 2.8]))
     ik.reset(q0)
     h, w, amp = 1e-3, np.pi, np.radians(2.0)
     samples = []
@@ -193,7 +196,8 @@ def test_unreachable_grip_is_an_error_not_a_posture():
 def test_lever_jump_is_an_error():
     cockpit = load_cockpit("collective")
     ik = LeverIK(ArmModel.preset("collective_pilot", "left"), cockpit)
-    q0 = ik.initial_posture(cockpit.reference_angle, np.radians([-34.5, 88, -21.3, -30, 49.6, 21.5, 2.8]))
+    q0 = ik.initial_posture(cockpit.reference_angle,
+                            np.radians([-34.5, 88, -21.3, -30, 49.6, 21.5, 2.8]))
     ik.reset(q0)
     ik.step(0.0, cockpit.reference_angle, 0.0, 0.0)
     with pytest.raises(TrajectoryJumpError, match="lever jump"):
@@ -213,7 +217,8 @@ def test_cockpit_twist_and_acceleration_are_derivatives_of_the_pose():
     # a = d2p/dth2 rate^2 + dp/dth acc
     d2 = (pos(th + 1e-4) - 2 * pos(th) + pos(th - 1e-4)) / 1e-8
     d1 = (pos(th + h) - pos(th - h)) / (2 * h)
-    assert np.allclose(cockpit.grip_acceleration(th, rate, acc)[:3], d2 * rate**2 + d1 * acc, atol=1e-6)
+    assert np.allclose(cockpit.grip_acceleration(th, rate, acc)[:3], d2 * rate**2 + d1 * acc,
+                       atol=1e-6)
     # Hand axes of the collective: y along the handle, z toward the medial plane (-y for the
     # left arm) rolled 13 deg upward about the handle (collective.yaml).
     r = cockpit.grip_pose(cockpit.reference_angle).rotation

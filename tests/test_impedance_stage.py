@@ -24,7 +24,6 @@ from arm_pipeline.codecs.kinematics import JointKinematics, encode
 from arm_pipeline.diagnostics import read_status
 from arm_pipeline.errors import MessageContractError, SampleTimeError, StageConfigError
 
-
 OUTPUTS = (topics.IMPEDANCE_LEVER, topics.IMPEDANCE_STIFFNESS, topics.IMPEDANCE_DAMPING)
 
 
@@ -150,7 +149,8 @@ def test_samples_between_the_instants_are_only_counted(instants):
     model, (t, q, qd, a, g) = instants
     st = build()
     assert stream(st, q[0], qd[0], a[0], np.arange(1, 2000) * 1_000_000) == []
-    assert st.stats.processed == 1999 and st.instants == 0 and st.last_result is None and st.unpaired == 0
+    assert st.stats.processed == 1999 and st.unpaired == 0
+    assert st.instants == 0 and st.last_result is None
 
 
 def test_a_tlam_level_keeps_the_torques_and_stiffens_the_arm(instants):

@@ -11,14 +11,13 @@ Frames: every 100th sample of the IK trajectory recorded on the full shipped sam
 
 import numpy as np
 import pytest
+from conftest import IK_REFERENCE
 from scipy.optimize import lsq_linear, minimize
 
 from arm_dynamics.errors import DynamicsInputError, OptimisationSettingsError
-from arm_dynamics.optimisation import (RESERVE_FALLBACK, RESERVES, SOLVED, StaticOptimisation)
+from arm_dynamics.optimisation import RESERVE_FALLBACK, RESERVES, SOLVED, StaticOptimisation
 from arm_ik.cockpit import load_cockpit
 from arm_model import ArmModel
-
-from conftest import IK_REFERENCE
 
 
 @pytest.fixture(scope="module")
@@ -63,6 +62,20 @@ def test_torques_are_the_inverse_dynamics_of_the_sample(model, frames):
     np.testing.assert_allclose(out.torque, model.inverse_dynamics(*frames), rtol=0, atol=1e-12)
 
 
+def sines(centre, amp, freq, phase):
+    """q(t), q̇(t), q̈(t) of q = centre + amp sin(2π freq t + phase), per joint."""
+    def q_of(t):
+        return centre + amp * np.sin(2 * np.pi * freq * t + phase)
+
+    def qd_of(t):
+        return amp * 2 * np.pi * freq * np.cos(2 * np.pi * freq * t + phase)
+
+    def qdd_of(t):
+        return -amp * (2 * np.pi * freq) ** 2 * np.sin(2 * np.pi * freq * t + phase)
+
+    return q_of, qd_of, qdd_of
+
+
 def test_torques_satisfy_the_energy_balance_on_random_trajectories(model):
     # d/dt (T + V) = c . qd along any trajectory (gravity the only field, no other force);
     # T and V are computed body by body, independently of M, h and g. 4th-order stencil.
@@ -72,17 +85,9 @@ def test_torques_satisfy_the_energy_balance_on_random_trajectories(model):
     for _ in range(3):
         amp, freq, phase = rng.uniform(0.1, 0.6, 7), rng.uniform(0.5, 3.0, 7), rng.uniform(0, 6, 7)
         centre = np.radians([-30.0, 80.0, -20.0, -40.0, 60.0, 5.0, -10.0])
+        q_of, qd_of, qdd_of = sines(centre, amp, freq, phase)
 
-        def q_of(t):
-            return centre + amp * np.sin(2 * np.pi * freq * t + phase)
-
-        def qd_of(t):
-            return amp * 2 * np.pi * freq * np.cos(2 * np.pi * freq * t + phase)
-
-        def qdd_of(t):
-            return -amp * (2 * np.pi * freq) ** 2 * np.sin(2 * np.pi * freq * t + phase)
-
-        def energy(t):
+        def energy(t, q_of=q_of, qd_of=qd_of):
             return model.kinetic_energy(q_of(t), qd_of(t)) + model.potential_energy(q_of(t))
 
         for t in rng.uniform(0.0, 2.0, 4):

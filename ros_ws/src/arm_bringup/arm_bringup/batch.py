@@ -28,7 +28,8 @@ from arm_rostools.bags import BagWriter
 
 from .errors import ArmBringupError
 from .inputs import CollectiveInput, read_collective
-from .stages import PIPELINE, Pipeline, run_metadata, settings as run_settings
+from .stages import PIPELINE, Pipeline, run_metadata
+from .stages import settings as run_settings
 
 
 class ProcessingError(ArmBringupError):

@@ -27,8 +27,14 @@ from arm_pipeline.markers import encode_arm_markers
 from arm_pipeline.stage import SampleStage, StageConfig
 
 from .errors import DynamicsError
-from .optimisation import (JOINTS, MUSCLES, RESERVE_FALLBACK, RESERVE_OPTIMAL_TORQUE, SOLVED,
-                           StaticOptimisation)
+from .optimisation import (
+    JOINTS,
+    MUSCLES,
+    RESERVE_FALLBACK,
+    RESERVE_OPTIMAL_TORQUE,
+    SOLVED,
+    StaticOptimisation,
+)
 
 DIAGNOSTIC_NAME = "arm_dynamics: inverse dynamics and static optimisation"
 #: A reserve above this [N m] makes the periodic report a WARN (the muscles fell short).

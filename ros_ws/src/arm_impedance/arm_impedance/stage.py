@@ -39,7 +39,9 @@ import numpy as np
 from arm_model.errors import ArmModelError
 from arm_model.seat import seated_arm
 from arm_pipeline import topics
-from arm_pipeline.codecs import dynamics as joint_state, impedance as codec, kinematics, wire
+from arm_pipeline.codecs import dynamics as joint_state
+from arm_pipeline.codecs import impedance as codec
+from arm_pipeline.codecs import kinematics, wire
 from arm_pipeline.errors import MessageContractError
 from arm_pipeline.stage import SampleStage, StageConfig
 

@@ -27,7 +27,7 @@ class Decimator:
         self._next_ns: int | None = None
 
     @classmethod
-    def at_rate(cls, rate_hz: float) -> "Decimator":
+    def at_rate(cls, rate_hz: float) -> Decimator:
         """The decimator of ``rate_hz`` [Hz of sample time], T = 1/rate rounded to the
         nanosecond; a rate <= 0 picks every sample."""
         return cls(int(round(1e9 / rate_hz)) if rate_hz > 0 else 0)

@@ -41,17 +41,17 @@ from __future__ import annotations
 import dataclasses
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
-from functools import lru_cache
+from functools import cache
 from typing import Any, ClassVar
 
 from arm_rostools import cdr
 from arm_rostools.msgtypes import message_class
 
 from . import diagnostics as diag
+from . import topics
 from .codecs import wire
 from .decimation import Decimator
 from .errors import MessageContractError, PipelineError, SampleTimeError, StageConfigError
-from . import topics
 from .topics import DIAGNOSTICS, TopicContract
 
 #: What :meth:`SampleStage.process` returns: ``(topic, serialized message)`` pairs, in order.
@@ -194,7 +194,7 @@ class SampleStage(ABC):
         self.unpaired = 0
 
     @classmethod
-    def from_parameters(cls, **values: Any) -> "SampleStage":
+    def from_parameters(cls, **values: Any) -> SampleStage:
         """The stage built from parameter values (names and types of ``Config``)."""
         return cls(config_from_parameters(cls.Config, values))
 
@@ -251,7 +251,7 @@ class SampleStage(ABC):
         """The ``(topic, message)`` outputs of one sample, in publishing order; a message may
         be given as its canonical CDR bytes already (the codecs' fast encoders)."""
 
-    def prepare(self, topic: str, payloads: list[bytes]) -> None:
+    def prepare(self, topic: str, payloads: list[bytes]) -> None:  # noqa: B027 (a hook)
         """A hint from the batch path: ``payloads`` are the next messages of ``topic`` the
         stage will be offered, in order. A stage may solve them ahead in one compiled call, as
         long as :meth:`compute` then returns exactly what it would have computed sample by
@@ -392,7 +392,7 @@ class SampleStage(ABC):
         return text
 
 
-@lru_cache(maxsize=None)
+@cache
 def _starts_with_header(type_name: str) -> bool:
     """Whether a message type's first field is a std_msgs/Header (its stamp at bytes 4-12)."""
     fields = message_class(type_name).get_fields_and_field_types()

@@ -19,11 +19,10 @@ from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-
 from ..errors import MessageContractError
-from . import wire
 from ..stamps import ns_from_stamp, stamp_from_ns
 from ..topics import JOINT_KINEMATICS, WORLD_FRAME
+from . import wire
 
 
 @dataclass(frozen=True)
