@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import ast
 import json
+import re
 import subprocess
 import sys
 import xml.etree.ElementTree as ET
@@ -107,10 +108,8 @@ def test_package_xml_declares_what_the_code_imports(package):
     declared = _declared(package)
     missing = needed - declared
     assert not missing, f"{package}/package.xml lacks exec_depend {sorted(missing)}"
-    # and nothing of ours or of ROS that the code does not use (arm_dynamics' studies take an
-    # ArmModel: a real dependency without an import)
-    used = needed | ({"arm_model"} if package == "arm_dynamics" else set())
-    stale = {d for d in declared - used
+    # and nothing of ours or of ROS that the code does not use
+    stale = {d for d in declared - needed
              if d in ALLOWED or d in ROS_MODULES or d.endswith(ROS_SUFFIXES)}
     assert not stale, f"{package}/package.xml declares unused {sorted(stale)}"
 
@@ -232,3 +231,161 @@ def test_building_the_arm_parser_imports_nothing_heavy(parser_imports, module):
     assert module not in parser_imports, (
         f"building the arm parser imports {module} ({parser_imports[module]}): import it "
         "inside the verb's handler")
+
+
+# ------------------------------------------------------------------------------ the module graph
+#: arm_bringup's own layers, bottom up (docs/architecture.md): a module imports only modules of
+#: its own layer or below; arm_bringup.studies may import the core and every package below
+#: arm_bringup, never the orchestration or the CLI.
+BRINGUP_LAYERS = (
+    ("core", {"", "errors", "stages", "inputs", "logs", "compile", "run_stats"}),
+    ("studies", {"studies"}),
+    ("orchestration", {"batch", "sweep", "live", "supervisor", "monitor", "progress"}),
+    ("cli", {"cli"}),
+)
+#: The most lines a module of the project's packages may have.
+MAX_LINES = 600
+#: A stage named by a string in the pipeline description ("pkg.module:Class"): an import the
+#: description makes when it loads the stage.
+_STAGE_STRING = re.compile(r"^(arm_\w+(?:\.\w+)*):\w+$")
+
+
+def _module_name(path: Path, package: str) -> str:
+    parts = list(path.relative_to(SRC / package).with_suffix("").parts)
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def _all_modules() -> dict[str, Path]:
+    """Every module of the project's packages by dotted name (a package by its own name)."""
+    return {_module_name(p, pkg): p for pkg in PACKAGES for p in _modules(pkg)}
+
+
+def _is_type_checking(node: ast.AST) -> bool:
+    """An ``if TYPE_CHECKING:`` block: imports for the type checker, never run."""
+    return isinstance(node, ast.If) and (
+        (isinstance(node.test, ast.Name) and node.test.id == "TYPE_CHECKING")
+        or (isinstance(node.test, ast.Attribute) and node.test.attr == "TYPE_CHECKING"))
+
+
+def _targets(path: Path, package: str, modules: set[str]) -> set[str]:
+    """The project's modules that ``path`` imports when it runs, anywhere in it (inside
+    functions too; not under ``if TYPE_CHECKING:``):
+    ``from P import N`` is the module P.N when there is one, else P; ``import P.Q`` is P.Q;
+    a string "pkg.module:Class" (a stage the description loads) is pkg.module."""
+    tree = ast.parse(path.read_text(), str(path))
+    name = _module_name(path, package).split(".")
+    here = name if path.name == "__init__.py" else name[:-1]
+    typing_only = {id(n) for block in ast.walk(tree) if _is_type_checking(block)
+                   for stmt in block.body for n in ast.walk(stmt)}
+    out: set[str] = set()
+    for node in ast.walk(tree):
+        if id(node) in typing_only:
+            continue
+        if isinstance(node, ast.Import):
+            out.update(alias.name for alias in node.names if alias.name in modules)
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = ".".join(here[:len(here) - (node.level - 1)]
+                                + ([node.module] if node.module else []))
+            else:
+                base = node.module or ""
+            for alias in node.names:
+                target = f"{base}.{alias.name}"
+                out.add(target if target in modules else base)
+        elif isinstance(node, ast.Constant) and isinstance(node.value, str):
+            match = _STAGE_STRING.match(node.value)
+            if match and match.group(1) in modules:
+                out.add(match.group(1))
+    return out & modules
+
+
+def _graph() -> dict[str, set[str]]:
+    modules = _all_modules()
+    names = set(modules)
+    return {m: _targets(p, m.split(".")[0], names) - {m} for m, p in modules.items()}
+
+
+def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components of more than one module (Tarjan), each sorted."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    found: list[list[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on_stack.add(v)
+        for w in sorted(graph.get(v, ())):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                component.append(w)
+                if w == v:
+                    break
+            if len(component) > 1:
+                found.append(sorted(component))
+
+    limit = sys.getrecursionlimit()
+    sys.setrecursionlimit(max(limit, 10 * len(graph) + 100))
+    try:
+        for v in sorted(graph):
+            if v not in index:
+                visit(v)
+    finally:
+        sys.setrecursionlimit(limit)
+    return found
+
+
+def test_no_import_cycle_among_our_modules():
+    cycles = _cycles(_graph())
+    assert not cycles, "import cycles (imports inside functions count):\n" + "\n".join(
+        " <-> ".join(c) for c in cycles)
+
+
+def test_the_cycle_check_finds_a_cycle_through_a_function_import():
+    assert _cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+    assert _cycles({"a": {"b"}, "b": set()}) == []
+
+
+def test_no_module_is_over_600_lines():
+    long = {str(p.relative_to(SRC)): n for p in _all_modules().values()
+            if (n := len(p.read_text().splitlines())) > MAX_LINES}
+    assert not long, f"modules over {MAX_LINES} lines: {long}"
+
+
+def _bringup_layer(module: str) -> int:
+    head = (module.split(".") + [""])[1]
+    for level, (_, heads) in enumerate(BRINGUP_LAYERS):
+        if head in heads:
+            return level
+    raise AssertionError(f"{module}: a new arm_bringup module needs its layer "
+                         "(BRINGUP_LAYERS, docs/architecture.md)")
+
+
+def test_arm_bringup_modules_import_only_their_layer_or_below():
+    bad = []
+    for module, targets in _graph().items():
+        if not module.startswith("arm_bringup"):
+            continue
+        level = _bringup_layer(module)
+        for target in targets:
+            if target.startswith("arm_bringup") and _bringup_layer(target) > level:
+                bad.append(f"{module} ({BRINGUP_LAYERS[level][0]}) imports {target} "
+                           f"({BRINGUP_LAYERS[_bringup_layer(target)][0]})")
+    assert not bad, "arm_bringup's layers (docs/architecture.md):\n" + "\n".join(sorted(bad))
+
+
+def test_the_graph_sees_function_imports_and_stage_strings():
+    graph = _graph()
+    assert "arm_bringup.sweep" in graph["arm_bringup.cli.study"]  # imported inside a function
+    assert {"arm_ik.stage", "arm_dynamics.stage", "arm_impedance.stage"} <= \
+        graph["arm_bringup.stages"]

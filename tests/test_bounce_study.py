@@ -1,4 +1,4 @@
-"""``arm study bounce`` (arm_bringup.bounce_study): the study reads the instants a run recorded,
+"""``arm study bounce`` (arm_bringup.studies.bounce): the study reads the instants a run recorded,
 rebuilds the same impedance, closes the bounce loop; its tables agree with the bag and with the
 loop recomputed from them; bad input is one line and exit 2; the run report shows it."""
 
@@ -9,16 +9,20 @@ import math
 
 import numpy as np
 import pytest
+from conftest import png_size, run_study_cli, short_log
 
-from arm_bringup import bounce_study as bounce
 from arm_bringup.batch import process
+from arm_bringup.studies.bounce import compute as bounce
+from arm_bringup.studies.bounce import files as bounce_files
+from arm_bringup.studies.bounce.inputs import load_pilot_model
+from arm_bringup.studies.errors import BounceStudyError
+from arm_bringup.studies.results import bounce_csv
 from arm_coupling.loop import analyse
 from arm_coupling.pilots import second_order
 from arm_coupling.rotorcraft import load_rotorcraft
 from arm_pipeline import topics as T
 from arm_pipeline.codecs import impedance as impedance_codec
 from arm_rostools.bags import BagReader, BagWriter
-from conftest import png_size, run_study_cli, short_log
 
 
 @pytest.fixture(scope="module")
@@ -67,7 +71,7 @@ def test_the_tables_agree_with_the_loop_recomputed_from_them(study, tmp_path):
     """bounce.csv's critical gearing and bounce mode are what the loop gives for its own
     (k, r, m, b) columns (6 significant digits), the loop gain is G_crit |b/k|, and Mayo's
     dynamics were used at the arm's static gain."""
-    bounce.write_study(study, tmp_path)
+    bounce_files.write_study(study, tmp_path)
     rows = list(csv.DictReader(open(tmp_path / "bounce.csv")))
     assert len(rows) == 2
     craft = load_rotorcraft("bo105")
@@ -105,7 +109,7 @@ def test_the_tables_agree_with_the_loop_recomputed_from_them(study, tmp_path):
     summary = list(csv.DictReader(open(tmp_path / "summary.csv")))
     assert summary[0]["instants"] == "2"
     # the run's own rows, for its report
-    assert (bounce.run_csv(study.runs[0].path)).read_text() == \
+    assert (bounce_csv(study.runs[0].path)).read_text() == \
         (tmp_path / "bounce.csv").read_text()
 
 
@@ -114,7 +118,7 @@ def test_a_run_recomputed_with_other_settings_is_refused(run_dir, tmp_path):
     meta = dict(BagReader(run_dir).custom_metadata)
     meta["preset"] = "endomorph"
     bag = _copy(run_dir, tmp_path / "lying", metadata=meta)
-    with pytest.raises(bounce.BounceStudyError, match="differs from the recorded one"):
+    with pytest.raises(BounceStudyError, match="differs from the recorded one"):
         bounce.analyse_run(bag, load_rotorcraft("bo105"))
 
 
@@ -171,7 +175,7 @@ def test_a_pilot_model_file_is_checked_and_analysed(run_dir, tmp_path, capsys):
                           "--pilot-model", str(good)]) == 0
     rows = {r["pilot"]: r for r in csv.DictReader(open(tmp_path / "o2" / "pilots.csv"))}
     direct = analyse(load_rotorcraft("bo105"),
-                     bounce.load_pilot_model(good), 0.5, 100.0)
+                     load_pilot_model(good), 0.5, 100.0)
     assert float(rows["published"]["critical_gearing"]) == pytest.approx(
         direct.critical_gearing, rel=1e-5)
     assert "published" in capsys.readouterr().out
@@ -189,7 +193,7 @@ def test_a_log_is_processed_for_each_tlam_level_and_co_contraction_stiffens(tmp_
     printed = capsys.readouterr().out
     assert "collective_pilot, relaxed" in printed and "TLAM 1" in printed
     # DIR/runs is a sweep folder: its comparison page shows the study, medians as in the CSV
-    from arm_bringup.reports.sweep_report import write_sweep_report
+    from arm_bringup.studies.report.sweep_report import write_sweep_report
 
     text = write_sweep_report(out / "runs").read_text()
     assert "id=\"bounce_runs\"" in text
@@ -199,9 +203,9 @@ def test_a_log_is_processed_for_each_tlam_level_and_co_contraction_stiffens(tmp_
 
 
 def test_the_run_report_shows_the_bounce_study(study, run_dir, tmp_path):
-    from arm_bringup.reports.run_report import write_report
+    from arm_bringup.studies.report.page import write_report
 
-    bounce.write_study(study, tmp_path / "study")
+    bounce_files.write_study(study, tmp_path / "study")
     index = write_report(run_dir, tmp_path / "report")
     text = index.read_text()
     assert "id=\"bounce\"" in text and "bounce.png" in text
@@ -210,7 +214,7 @@ def test_the_run_report_shows_the_bounce_study(study, run_dir, tmp_path):
     np.testing.assert_allclose([float(r["critical gearing [rad/rad]"]) for r in rows],
                                [i.arm.critical_gearing for i in study.runs[0].instants],
                                rtol=1e-4)
-    bounce.run_csv(run_dir).unlink()
+    bounce_csv(run_dir).unlink()
     text = write_report(run_dir, tmp_path / "report2").read_text()
     assert "id=\"bounce\"" not in text and "no &lt;bag&gt;/bounce/bounce.csv" in text
 

@@ -1,9 +1,9 @@
 """The impedance studies (issue 10 item 4): `arm study tlam` (thesis 4.3.4, Figs. 44-45) and
-`arm study body-types` (4.3.5, Fig. 46). The core (arm_impedance.studies) against direct
-recomputations with linearise/sweep at the collective frames of tests/data/ik_reference; the
-CLI's printed numbers and CSVs against the same recomputation and against themselves (round
-trip); the checks the issue asks for (torques unchanged, activations in [0, 1], every pilot at
-the grip); bad input as one line and exit 2."""
+`arm study body-types` (4.3.5, Fig. 46). The studies' compute parts (arm_bringup.studies.tlam
+and .body_types) against direct recomputations with linearise/sweep at the collective frames
+of tests/data/ik_reference; the CLI's printed numbers and CSVs against the same recomputation
+and against themselves (round trip); the checks the issue asks for (torques unchanged,
+activations in [0, 1], every pilot at the grip); bad input as one line and exit 2."""
 
 from __future__ import annotations
 
@@ -12,18 +12,23 @@ import re
 
 import numpy as np
 import pytest
+from conftest import SAMPLE, png_size, run_study_cli, short_log
 
-from arm_impedance import studies as core
+from arm_bringup.studies import results
+from arm_bringup.studies import thesis as thesis_figures
+from arm_bringup.studies import trace as study_trace
+from arm_bringup.studies.body_types import compute as body_types_compute
+from arm_bringup.studies.body_types import files as body_types_files
+from arm_bringup.studies.tlam import compute as tlam_compute
+from arm_bringup.studies.tlam import files as tlam_files
 from arm_impedance.errors import ImpedanceInputError
 from arm_impedance.linearisation import linearise
 from arm_impedance.tlam import sweep
 from arm_model import ArmModel
 
-from conftest import SAMPLE, png_size, run_study_cli, short_log
-
 
 def _row_27_5(frames) -> int:
-    return int(np.argmin(np.abs(frames[0] - core.THESIS_TLAM_TIME_S)))
+    return int(np.argmin(np.abs(frames[0] - thesis_figures.THESIS_TLAM_TIME_S)))
 
 
 @pytest.fixture(scope="module")
@@ -31,41 +36,41 @@ def tlam(instants):
     model, frames = instants
     t, q, qd, a, g = frames
     i = _row_27_5(frames)
-    return core.tlam_study(model, t[i], 0.33, q[i], qd[i], a[i], g[i], levels=11)
+    return tlam_compute.tlam_study(model, t[i], 0.33, q[i], qd[i], a[i], g[i], levels=11)
 
 
 # ---------------------------------------------------------------------------- instants
 def test_frozen_rows_are_every_5_s_from_2_5_s_on_the_1_khz_grid():
     t = np.arange(60001) / 1000.0
-    rows = core.frozen_rows(t)
+    rows = study_trace.frozen_rows(t)
     np.testing.assert_allclose(t[rows], 2.5 + 5.0 * np.arange(12), atol=1e-12)
     # a log that starts at 3 s: its first instant is 7.5 s
-    late = core.frozen_rows(t[3000:])
+    late = study_trace.frozen_rows(t[3000:])
     assert late[0] == 4500 and len(late) == 11
     with pytest.raises(ImpedanceInputError, match="no frozen instant"):
-        core.frozen_rows(t[:2000])
+        study_trace.frozen_rows(t[:2000])
     with pytest.raises(ImpedanceInputError, match="increasing"):
-        core.frozen_rows(t[::-1])
+        study_trace.frozen_rows(t[::-1])
 
 
 def test_row_at_refuses_times_outside_the_log_and_in_gaps():
     t = np.r_[np.arange(0, 1.0, 0.001), np.arange(2.0, 3.0, 0.001)]
-    assert core.row_at(t, 0.5) == 500
+    assert study_trace.row_at(t, 0.5) == 500
     for bad in (-0.1, 3.5, math.nan, math.inf):
         with pytest.raises(ImpedanceInputError, match="outside the log"):
-            core.row_at(t, bad)
+            study_trace.row_at(t, bad)
     with pytest.raises(ImpedanceInputError, match="gap"):
-        core.row_at(t, 1.5)
+        study_trace.row_at(t, 1.5)
 
 
 def test_crossing_interpolates_the_first_level_that_reaches_a_target():
     k = np.array([0.0, 1.0, 2.0, 3.0])
     gain = np.array([1.0, 1.2, 1.6, 1.1])
-    assert core.crossing(k, gain, 1.4) == pytest.approx(1.5)
-    assert core.crossing(k, gain, 1.0) == 0.0
-    assert math.isnan(core.crossing(k, gain, 2.0))
-    assert core.interpolate(k, gain, 1.5) == pytest.approx(1.4)
-    assert math.isnan(core.interpolate(k, gain, math.nan))
+    assert tlam_compute.crossing(k, gain, 1.4) == pytest.approx(1.5)
+    assert tlam_compute.crossing(k, gain, 1.0) == 0.0
+    assert math.isnan(tlam_compute.crossing(k, gain, 2.0))
+    assert tlam_compute.interpolate(k, gain, 1.5) == pytest.approx(1.4)
+    assert math.isnan(tlam_compute.interpolate(k, gain, math.nan))
 
 
 # ---------------------------------------------------------------------------- TLAM core
@@ -88,7 +93,7 @@ def test_tlam_study_is_the_sweep_and_keeps_the_torques(instants, tlam):
 
 def test_shown_modes_are_torque_less_and_scaled_to_max_one(instants, tlam):
     modes = tlam.shown_modes()
-    assert modes.shape == (25, core.SHOWN_MODES)
+    assert modes.shape == (25, tlam_compute.SHOWN_MODES)
     np.testing.assert_allclose(modes.max(axis=0), 1.0, rtol=0, atol=1e-15)
     assert np.all(np.abs(modes) <= 1.0 + 1e-15)
     a = tlam.sweep.modes.matrix
@@ -98,17 +103,17 @@ def test_shown_modes_are_torque_less_and_scaled_to_max_one(instants, tlam):
 
 def test_tlam_csvs_round_trip(tlam):
     s = tlam.sweep
-    cols = core.read_csv_text(core.tlam_sweep_csv_text(tlam))
-    assert list(cols) == core.tlam_sweep_columns()
+    cols = results.read_columns_text(tlam_files.tlam_sweep_csv_text(tlam))
+    assert list(cols) == tlam_files.tlam_sweep_columns()
     np.testing.assert_array_equal(cols["k"], s.k)
     np.testing.assert_array_equal(cols["mean_stiffness_gain"], s.mean_stiffness_gain)
     np.testing.assert_array_equal(cols["lever_k_Nm_per_rad"], s.impedance.lever.stiffness)
     np.testing.assert_array_equal(cols["torque_change_Nm"], s.torque_change)
-    for r, a in enumerate(core.HAND_AXES):
-        for c, b in enumerate(core.HAND_AXES):
+    for r, a in enumerate(tlam_files.HAND_AXES):
+        for c, b in enumerate(tlam_files.HAND_AXES):
             np.testing.assert_array_equal(cols[f"K_{a}{b}"], s.impedance.hand.stiffness[:, r, c])
             np.testing.assert_array_equal(cols[f"R_{a}{b}"], s.impedance.hand.damping[:, r, c])
-    modes = core.read_csv_text(core.tlam_modes_csv_text(tlam))
+    modes = results.read_columns_text(tlam_files.tlam_modes_csv_text(tlam))
     assert tuple(modes["muscle"]) == tlam.muscle_names
     np.testing.assert_array_equal(modes["direction"], tlam.direction)
     np.testing.assert_array_equal(modes["activation_at_kmax"], s.activations[-1])
@@ -116,9 +121,9 @@ def test_tlam_csvs_round_trip(tlam):
 
 
 def test_tlam_table_states_the_crossings_it_computes(tlam):
-    text = core.format_tlam_table(tlam)
+    text = tlam_files.format_tlam_table(tlam)
     s = tlam.sweep
-    ks = core.crossing(s.k, s.mean_stiffness_gain, 1.30)
+    ks = tlam_compute.crossing(s.k, s.mean_stiffness_gain, 1.30)
     assert f"+30 % at k = {ks:.4f}" in text
     assert f"tr K x{s.mean_stiffness_gain[-1]:.2f}" in text
     assert f"k_max = {s.k_max:.4f}" in text
@@ -126,19 +131,19 @@ def test_tlam_table_states_the_crossings_it_computes(tlam):
 
 # ---------------------------------------------------------------------------- body types core
 def test_reading_b_leaves_the_table_14_pilot_unscaled_and_is_8_7_of_reading_a():
-    meso = ArmModel.preset(core.MESOMORPH, "left")
+    meso = ArmModel.preset(thesis_figures.MESOMORPH, "left")
     mass = meso.params.preset.body_mass
     assert mass == 70.0
-    b = core.reading_b_model(meso, mass)
+    b = body_types_compute.reading_b_model(meso, mass)
     np.testing.assert_array_equal(b.peak_forces, meso.params.muscles.peak_force)
-    for name in core.BODY_TYPES:
+    for name in thesis_figures.BODY_TYPES:
         a = ArmModel.preset(name, "left")
-        rb = core.reading_b_model(a, mass)
+        rb = body_types_compute.reading_b_model(a, mass)
         assert rb.side == "left" and rb.name == name
         np.testing.assert_allclose(rb.peak_forces / a.peak_forces, 80.0 / 70.0, rtol=1e-14)
         np.testing.assert_allclose(rb.optimal_lengths, a.optimal_lengths, rtol=0, atol=0)
     with pytest.raises(ImpedanceInputError):
-        core.reading_b_model(meso, 0.0)
+        body_types_compute.reading_b_model(meso, 0.0)
 
 
 def _pilot(model, frames, preset=None, **kw):
@@ -148,7 +153,7 @@ def _pilot(model, frames, preset=None, **kw):
                   posture_50=q[0], posture_50_unseated=q[0], seat_scale=1.0,
                   seat_shift=np.zeros(3), peak_force_scale=0.875)
     fields.update(kw)
-    return core.PilotTrace(**fields)
+    return body_types_compute.PilotTrace(**fields)
 
 
 def test_body_type_study_is_linearise_and_its_differences_are_ratios_of_time_means(instants):
@@ -157,7 +162,7 @@ def test_body_type_study_is_linearise_and_its_differences_are_ratios_of_time_mea
     ref = _pilot(model, frames)
     # a second "pilot": the same arm with 10 % more activation everywhere (stiffer)
     other = _pilot(model, frames, preset="endomorph", activation=np.minimum(1.1 * a, 1.0))
-    study = core.body_type_study([ref, other])
+    study = body_types_compute.body_type_study([ref, other])
     direct = linearise(model, q, qd, np.minimum(1.1 * a, 1.0), g)
     np.testing.assert_array_equal(study.pilot("endomorph").lever_stiffness,
                                   direct.lever.stiffness)
@@ -167,9 +172,9 @@ def test_body_type_study_is_linearise_and_its_differences_are_ratios_of_time_mea
     assert study.difference("endomorph", "trace_R") == pytest.approx(
         np.trace(direct.hand.damping, axis1=1, axis2=2).mean()
         / np.trace(base.hand.damping, axis1=1, axis2=2).mean() - 1.0, rel=1e-12)
-    assert study.difference(core.MESOMORPH, "lever_r") == 0.0
+    assert study.difference(thesis_figures.MESOMORPH, "lever_r") == 0.0
     assert study.difference("endomorph", "lever_k") > 0.0
-    cols = core.read_csv_text(core.body_types_csv_text([study]))
+    cols = results.read_columns_text(body_types_files.body_types_csv_text([study]))
     endo = cols["preset"] == "endomorph"
     np.testing.assert_array_equal(cols["lever_k_Nm_per_rad"][endo], direct.lever.stiffness)
     np.testing.assert_array_equal(cols["K_ryry"][endo], direct.hand.stiffness[:, 4, 4])
@@ -181,11 +186,11 @@ def test_body_type_study_refuses_mismatched_instants_and_a_missing_reference(ins
     ref = _pilot(model, frames)
     shifted = _pilot(model, frames, preset="endomorph", t=frames[0] + 1.0)
     with pytest.raises(ImpedanceInputError, match="same instants"):
-        core.body_type_study([ref, shifted])
+        body_types_compute.body_type_study([ref, shifted])
     with pytest.raises(ImpedanceInputError, match="reference"):
-        core.body_type_study([_pilot(model, frames, preset="endomorph")])
+        body_types_compute.body_type_study([_pilot(model, frames, preset="endomorph")])
     with pytest.raises(ImpedanceInputError, match="reading"):
-        core.body_type_study([ref], reading="C")
+        body_types_compute.body_type_study([ref], reading="C")
 
 
 # ---------------------------------------------------------------------------- the CLI
@@ -209,7 +214,7 @@ def test_cli_tlam_prints_and_writes_what_a_direct_recomputation_gives(tmp_path, 
     t, q, qd, a, g = frames
     i = _row_27_5(frames)
     direct = sweep(model, q[i], qd[i], a[i], g[i], levels=11)
-    cols = core.read_csv(out / "tlam_sweep.csv")
+    cols = results.read_columns(out / "tlam_sweep.csv")
     np.testing.assert_allclose(cols["k"], direct.k, rtol=1e-6)
     np.testing.assert_allclose(cols["trace_K"], np.trace(direct.impedance.hand.stiffness,
                                                          axis1=1, axis2=2), rtol=1e-6)
@@ -251,17 +256,18 @@ def test_cli_body_types_every_pilot_holds_the_grip_at_every_instant(body_types_r
                                                      "postures.csv"]
     w, h = png_size(out / "body_types.png")
     assert w >= 800 and h >= 800
-    cols = core.read_csv(out / "body_types.csv")
+    cols = results.read_columns(out / "body_types.csv")
     assert set(cols["reading"]) == {"A", "B"}
     for reading in ("A", "B"):
-        for preset in core.BODY_TYPES:
+        for preset in thesis_figures.BODY_TYPES:
             rows = (cols["reading"] == reading) & (cols["preset"] == preset)
             np.testing.assert_allclose(cols["t"][rows], 2.5 + 5.0 * np.arange(12), atol=1e-9)
             assert cols["grip_error_m"][rows].max() < 1e-9
             assert cols["reserve_max_Nm"][rows].max() == 0.0
             assert cols["activation_max"][rows].max() <= 1.0
     # peak-force readings: A = m/80 for all, B = m/70 (the mesomorph unscaled)
-    for preset, mass in (("ectomorph", 60.0), (core.MESOMORPH, 70.0), ("endomorph", 90.0)):
+    for preset, mass in (("ectomorph", 60.0), (thesis_figures.MESOMORPH, 70.0),
+                         ("endomorph", 90.0)):
         for reading, base in (("A", 80.0), ("B", 70.0)):
             rows = (cols["reading"] == reading) & (cols["preset"] == preset)
             np.testing.assert_allclose(cols["peak_force_scale"][rows], mass / base, rtol=1e-12)
@@ -273,8 +279,8 @@ def test_cli_body_types_mesomorph_a_equals_the_direct_linearisation(body_types_r
     model, frames = instants
     t, q, qd, a, g = frames
     direct = linearise(model, q, qd, a, g)
-    cols = core.read_csv(out / "body_types.csv")
-    rows = (cols["reading"] == "A") & (cols["preset"] == core.MESOMORPH)
+    cols = results.read_columns(out / "body_types.csv")
+    rows = (cols["reading"] == "A") & (cols["preset"] == thesis_figures.MESOMORPH)
     np.testing.assert_allclose(cols["lever_k_Nm_per_rad"][rows], direct.lever.stiffness,
                                rtol=1e-6)
     np.testing.assert_allclose(cols["lever_r_Nms_per_rad"][rows], direct.lever.damping,
@@ -286,7 +292,7 @@ def test_cli_body_types_mesomorph_a_equals_the_direct_linearisation(body_types_r
 @pytest.mark.slow
 def test_cli_body_types_prints_the_differences_of_its_csv(body_types_run):
     out, text = body_types_run
-    cols = core.read_csv(out / "body_types.csv")
+    cols = results.read_columns(out / "body_types.csv")
 
     def mean(reading, preset, column):
         rows = (cols["reading"] == reading) & (cols["preset"] == preset)
@@ -297,11 +303,12 @@ def test_cli_body_types_prints_the_differences_of_its_csv(body_types_run):
         for preset in ("ectomorph", "endomorph"):
             line = next(ln for ln in block.splitlines() if ln.strip().startswith(preset))
             printed = [float(x) for x in re.findall(r"([-+]\d+\.\d) %", line)]
-            expected = [100 * (mean(reading, preset, c) / mean(reading, core.MESOMORPH, c) - 1)
+            expected = [100 * (mean(reading, preset, c)
+                               / mean(reading, thesis_figures.MESOMORPH, c) - 1)
                         for c in ("lever_k_Nm_per_rad", "lever_r_Nms_per_rad", "trace_K",
                                   "trace_R")]
             np.testing.assert_allclose(printed[:4], expected, atol=0.051)
-            thesis = core.THESIS_BODY_TYPE_DIFFERENCES[preset]
+            thesis = thesis_figures.THESIS_BODY_TYPE_DIFFERENCES[preset]
             beside = re.search(r"([-+]\d+) % / ([-+]\d+) %\s*$", line)
             assert [float(beside.group(1)), float(beside.group(2))] == [100 * thesis[0],
                                                                         100 * thesis[1]]
@@ -310,14 +317,14 @@ def test_cli_body_types_prints_the_differences_of_its_csv(body_types_run):
 @pytest.mark.slow
 def test_cli_body_types_postures_seated_stay_near_the_mesomorph(body_types_run):
     out, text = body_types_run
-    cols = core.read_csv(out / "postures.csv")
+    cols = results.read_columns(out / "postures.csv")
     joints = [k for k in cols if k.endswith("_deg")]
     assert len(joints) == 7
     q = {(p, s): np.array([cols[j][(cols["preset"] == p) & (cols["seat"] == s)][0]
                            for j in joints])
-         for p in core.BODY_TYPES for s in ("seated", "unseated")}
-    ref = q[(core.MESOMORPH, "seated")]
-    for preset in core.BODY_TYPES:
+         for p in thesis_figures.BODY_TYPES for s in ("seated", "unseated")}
+    ref = q[(thesis_figures.MESOMORPH, "seated")]
+    for preset in thesis_figures.BODY_TYPES:
         assert np.abs(q[(preset, "seated")] - ref).max() < 4.0
     # as built: the ectomorph cannot reach the grip, the endomorph bends its elbow far more
     assert np.all(np.isnan(q[("ectomorph", "unseated")]))

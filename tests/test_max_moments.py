@@ -7,15 +7,14 @@ in ``arm_dynamics.max_moments``, so that a wrong entry there fails here.
 
 from __future__ import annotations
 
-
 import numpy as np
 import pytest
-
-from arm_model import ArmModel, UnknownPresetError, UnknownSideError
-from arm_dynamics import max_moments as mm
-from arm_bringup.reports.max_moments_plot import write_results
-
 from conftest import png_size, run_study_cli
+
+from arm_bringup.studies.max_moments import files as mm_files
+from arm_bringup.studies.max_moments.files import write_results
+from arm_dynamics import max_moments as mm
+from arm_model import ArmModel, UnknownPresetError, UnknownSideError
 
 OMEGA = 0.12217  # rad/s, 7 deg/s (thesis 3.6.1)
 D = np.radians
@@ -253,8 +252,8 @@ def test_csv_round_trip(studies, tmp_path):
     paths, rows = write_results(study, tmp_path / "out")
     assert sorted(p.name for p in paths) == sorted([f"{k}.csv" for k in SWEEPS] + ["summary.csv"])
     for r in study.motions:
-        cols = mm.read_motion_csv(tmp_path / "out" / f"{r.motion.key}.csv")
-        names = mm.csv_columns(r.motion)
+        cols = mm_files.read_motion_csv(tmp_path / "out" / f"{r.motion.key}.csv")
+        names = mm_files.csv_columns(r.motion)
         assert list(cols) == names
         assert names[0].endswith("_deg") and names[1] == f"{r.motion.joint}_rad"
         expected = [r.angle_deg, r.q] + [r.moments[d.name] for d in r.motion.directions] \

@@ -18,16 +18,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import bag_payloads, png_size, short_log
 
 from arm_bringup.batch import import_to_bag, process
 from arm_bringup.cli.main import main as arm_main
-from arm_bringup.reports.run_report import write_report
 from arm_bringup.stages import PIPELINE, Pipeline, StageEntry
+from arm_bringup.studies.report.page import write_report
 from arm_pipeline import topics as T
 from arm_pipeline.codecs import collective, dynamics, impedance
 from arm_rostools.bags import BagReader, BagWriter, verify
-
-from conftest import bag_payloads, png_size, short_log
 
 CHROMIUM = Path("/usr/bin/chromium")
 #: 3 s of the sample (100 Hz rows): 3001 samples at 1 kHz
@@ -243,9 +242,10 @@ def test_a_run_with_a_tlam_level_gets_its_section(tmp_path, log):
     index = write_report(bag, tmp_path / "out")
     assert "tlam" in _page(index).ids
     reports = []
-    from arm_pipeline.diagnostics import read_status
     from diagnostic_msgs.msg import DiagnosticArray
     from rclpy.serialization import deserialize_message
+
+    from arm_pipeline.diagnostics import read_status
     for data in bag_payloads(bag, [T.DIAGNOSTICS])[T.DIAGNOSTICS]:
         msg = deserialize_message(data, DiagnosticArray)
         for s in msg.status:

@@ -17,15 +17,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import png_size, run_study_cli
 
-from arm_model import ArmModel, UnknownPresetError
+from arm_bringup.studies.stepper import files as st_files
 from arm_dynamics import stepper as st
 from arm_dynamics.optimisation import RESERVES, SOLVED, STATUS_NAMES
 from arm_ik.cockpit import load_cockpit
 from arm_ik.errors import IKError
 from arm_ik.tracker import LeverIK
-
-from conftest import png_size, run_study_cli
+from arm_model import ArmModel, UnknownPresetError
 
 # thesis 3.6.2: "amplitude of 8 deg in both directions, and frequency of 1.25 Hz", grip 350 mm
 # in x, 100 mm in -y, z = 0 from the shoulder; 1200 mm bar hinged 1200 mm below the grip.
@@ -193,7 +193,7 @@ def test_reserves_are_zero_or_reported(study):
     solved = r.status == SOLVED
     assert np.all(r.reserve_max[solved] == 0.0)
     np.testing.assert_array_equal(r.reserve_max, np.abs(r.reserve).max(axis=1))
-    health = st.describe_health(r)
+    health = st_files.describe_health(r)
     assert "reserves max |r|" in health and f"(of {r.t.size})" in health
     assert np.all(r.activation >= -1e-9) and np.all(r.activation <= 1 + 1e-9)
 
@@ -205,9 +205,9 @@ def test_health_line_reports_reserves_when_there_are_some(study):
     status = r.status.copy()
     status[5] = RESERVES
     fake = dataclasses.replace(r, reserve=reserve, status=status)
-    health = st.describe_health(fake)
+    health = st_files.describe_health(fake)
     assert "2.5 N m" in health and f"1 {STATUS_NAMES[RESERVES]}" in health
-    assert st.read_csv_text(st.csv_text(fake))["reserve_max_Nm"][5] == 2.5
+    assert st_files.read_csv_text(st_files.csv_text(fake))["reserve_max_Nm"][5] == 2.5
 
 
 # ----------------------------------------------------------------------------- the check
@@ -241,11 +241,11 @@ def test_phase_check_follows_the_means():
     assert c["biceps"].head_means["biceps_short"] == pytest.approx({"pull": 0.1, "push": 0.3})
     # constant per phase: the peak is the first sample of the more active half
     assert c["deltoid_anterior"].peak_fraction == 0.0 and c["biceps"].peak_fraction == 0.5
-    assert "holds (4 of 4 bundles)" in st.format_table(r)
+    assert "holds (4 of 4 bundles)" in st_files.format_table(r)
     reversed_ = _synthetic({k: v[::-1] for k, v in as_thesis.items()}, names)
     assert not reversed_.order_holds
     assert all(x.observed != x.bundle.expected for x in reversed_.checks)
-    assert "does not hold (0 of 4 bundles)" in st.format_table(reversed_)
+    assert "does not hold (0 of 4 bundles)" in st_files.format_table(reversed_)
     # equal within the tolerance: neither phase, and the order does not hold
     flat = dict(as_thesis, deltoid_posterior=(0.1, 0.1 + 0.5 * st.ORDER_TOLERANCE))
     c = {x.bundle.key: x for x in _synthetic(flat, names).checks}
@@ -289,9 +289,9 @@ def test_study_check_matches_the_raw_activations(study, cockpit, split):
 def test_csv_round_trip(study, tmp_path):
     _, r = study
     path = tmp_path / "stepper.csv"
-    path.write_text(st.csv_text(r))
-    cols = st.read_csv(path)
-    assert list(cols) == st.csv_columns()
+    path.write_text(st_files.csv_text(r))
+    cols = st_files.read_csv(path)
+    assert list(cols) == st_files.csv_columns()
     assert list(cols)[:6] == ["time_s", "cycle", "cycle_fraction", "handlebar_angle_deg",
                               "grip_x_m", "phase"]
     np.testing.assert_array_equal(cols["time_s"], r.t)
@@ -319,7 +319,7 @@ def test_cli_prints_the_table_and_writes_csv_and_png(tmp_path, capsys, study):
     assert sorted(p.name for p in out.iterdir()) == ["stepper.csv", "stepper.png"]
     w, h = png_size(out / "stepper.png")
     assert w >= 800 and h >= 600
-    cols = st.read_csv(out / "stepper.csv")
+    cols = st_files.read_csv(out / "stepper.csv")
     np.testing.assert_array_equal(cols["deltoid_anterior_activation"],
                                   r.muscle("deltoid_anterior"))
     text = capsys.readouterr().out

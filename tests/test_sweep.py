@@ -10,11 +10,10 @@ import sys
 from pathlib import Path
 
 import pytest
+from conftest import SAMPLE, bag_payloads, short_log
 
 from arm_bringup import sweep
 from arm_bringup.batch import process
-
-from conftest import SAMPLE, bag_payloads, short_log
 
 PER_SAMPLE = ["/inceptor/collective", "/arm/joint_kinematics", "/arm/joint_torques",
               "/arm/muscle_activations"]
@@ -157,9 +156,10 @@ def test_eight_copies_of_the_sample_on_two_workers_and_on_dask_are_identical(tmp
 def test_the_sweep_report_compares_body_types_and_tlam_levels_from_the_bags(tmp_path):
     import re
 
-    from arm_bringup.reports.sweep_report import write_sweep_report
-    from arm_pipeline.codecs.impedance import decode_lever
     from conftest import png_size
+
+    from arm_bringup.studies.report.sweep_report import write_sweep_report
+    from arm_pipeline.codecs.impedance import decode_lever
 
     log = short_log(tmp_path, 800)  # 8 s: frozen instants at 2.5 and 7.5 s
     spec = sweep.SweepSpec(("ectomorph", "collective_pilot"), ("collective",), (0.0, 1.0))
@@ -191,7 +191,7 @@ def test_the_sweep_report_compares_body_types_and_tlam_levels_from_the_bags(tmp_
 
 
 def test_a_sweep_of_one_axis_reports_what_it_cannot_compare(tmp_path):
-    from arm_bringup.reports.sweep_report import write_sweep_report
+    from arm_bringup.studies.report.sweep_report import write_sweep_report
 
     inputs = copies(tmp_path, short_log(tmp_path, 300), 2)
     sweep.run_sweep(sweep.items(inputs, sweep.SweepSpec()), tmp_path / "out")

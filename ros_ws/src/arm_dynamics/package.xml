@@ -4,7 +4,8 @@
   <name>arm_dynamics</name>
   <version>0.1.0</version>
   <description>Inverse dynamics and muscle activation of the pilot's arm (thesis 3.4-3.5), and the
-    thesis' validation studies (3.6): ROS-free compiled cores plus the stage and its node.</description>
+    maths of the thesis' validation studies (3.6): ROS-free compiled cores plus the stage and its
+    node.</description>
   <maintainer email="maintainers@pilot-arm-impedance.invalid">Pilot arm impedance maintainers</maintainer>
   <license>Apache-2.0</license>
 

@@ -38,7 +38,7 @@ from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, TextIO
+from typing import Any
 
 from .errors import ArmBringupError
 
@@ -179,7 +179,7 @@ def run_item(item: SweepItem, out_dir: str, rate_hz: float = 1000.0,
         summary = process(item.input, Path(out_dir) / item.name, item.preset, item.cockpit,
                           rate_hz, parameters={"tlam_level": item.tlam_level}, columns=columns)
         if report:
-            from .reports.run_report import write_report
+            from .studies.report.page import write_report
 
             write_report(summary.output)
         stats = analyse(summary.output, latencies=False).results
@@ -268,7 +268,9 @@ def run_sweep(todo: Sequence[SweepItem], out_dir: str | Path, *, rate_hz: float 
         if on_result is not None:
             on_result(result)
     results = [done[i.name] for i in todo]
-    (out / "results.csv").write_text(table_csv(results))
+    from .studies.results import SWEEP_TABLE
+
+    (out / SWEEP_TABLE).write_text(table_csv(results))
     return results
 
 

@@ -36,16 +36,16 @@ Choices (the thesis is silent or self-contradictory; see each :class:`Motion`'s 
 
 Moments are reported positive in their own direction (an abduction moment for the abductor
 group, an adduction moment for the adductor group, ...), like the thesis' peak values.
+
+The study's CSVs, figures and printed table are ``arm_bringup.studies.max_moments.files``'s: a
+stage package computes, it writes no files.
 """
 
 from __future__ import annotations
 
-import csv
-import io
 import math
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
-from typing import Iterable, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -384,65 +384,3 @@ def summary_rows(study: StudyResult) -> list[SummaryRow]:
             peak, at = r.peak(d.name)
             rows.append(SummaryRow(r.motion.key, d.name, peak, at, d.thesis_peak, d.thesis_note))
     return rows
-
-
-# ----------------------------------------------------------------------------- files
-def csv_columns(m: Motion) -> list[str]:
-    """Column names of a motion's CSV file."""
-    first = m.directions[0].name
-    return ([f"{m.angle_name}_deg", f"{m.joint}_rad"]
-            + [f"{d.name}_moment_Nm" for d in m.directions]
-            + [f"passive_{first}_moment_Nm"])
-
-
-def _fmt(x: float) -> str:
-    return repr(float(x))  # shortest repr that round-trips exactly
-
-
-def motion_csv_text(r: MotionResult) -> str:
-    """CSV text of one motion: thesis angle [deg], joint coordinate [rad], each direction's
-    moment [N m], passive moment [N m] (positive in the first direction)."""
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(csv_columns(r.motion))
-    cols = [r.angle_deg, r.q] + [r.moments[d.name] for d in r.motion.directions] + [r.passive]
-    for row in zip(*cols):
-        w.writerow([_fmt(v) for v in row])
-    return buf.getvalue()
-
-
-def summary_csv_text(rows: Sequence[SummaryRow]) -> str:
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(["motion", "direction", "peak_Nm", "angle_at_peak_deg", "thesis_peak_Nm",
-                "thesis_note"])
-    for row in rows:
-        w.writerow([row.motion, row.direction, _fmt(row.peak_Nm), _fmt(row.angle_at_peak_deg),
-                    "" if row.thesis_peak_Nm is None else _fmt(row.thesis_peak_Nm),
-                    row.thesis_note])
-    return buf.getvalue()
-
-
-def read_motion_csv(path: str | Path) -> dict[str, NDArray[np.float64]]:
-    """Read a motion CSV back: column name -> values."""
-    with open(path, newline="", encoding="utf-8") as fh:
-        reader = csv.reader(fh)
-        header = next(reader)
-        data = [[float(v) for v in row] for row in reader if row]
-    arr = np.asarray(data, dtype=float).reshape(-1, len(header))
-    return {name: arr[:, i].copy() for i, name in enumerate(header)}
-
-
-def format_summary(rows: Sequence[SummaryRow]) -> str:
-    """The peak table as aligned text, our peaks next to the thesis' ones."""
-    head = (f"{'motion':<20} {'direction':<17} {'peak [N m]':>10} {'at [deg]':>9} "
-            f"{'thesis [N m]':>12} {'ratio':>6}")
-    lines = [head, "-" * len(head)]
-    for r in rows:
-        if r.thesis_peak_Nm is None:
-            thesis, ratio = "-", ""
-        else:
-            thesis, ratio = f"{r.thesis_peak_Nm:.0f}", f"{r.peak_Nm / r.thesis_peak_Nm:.2f}"
-        lines.append(f"{r.motion:<20} {r.direction:<17} {r.peak_Nm:>10.1f} "
-                     f"{r.angle_at_peak_deg:>9.0f} {thesis:>12} {ratio:>6}")
-    return "\n".join(lines)

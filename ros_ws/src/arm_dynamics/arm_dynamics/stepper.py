@@ -34,22 +34,19 @@ is the half cycle the hand spends behind its mid position. The study reports tha
 (:data:`BY_POSITION`, "pull side" = hand behind mid travel); the primary check is the split by
 motion (:data:`BY_MOTION`), the thesis' literal words (docs/decisions.md).
 
-Writers: :func:`csv_text` / :func:`read_csv` (the figure is drawn by the CLI, in
-``arm_bringup``, which owns the plotting dependency).
+The study's files, figure and printed table are ``arm_bringup.studies.stepper.files``'s: a stage
+package computes, it writes no files.
 """
 
 from __future__ import annotations
 
-import csv
-import io
 import math
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
 
-from .optimisation import STATUS_NAMES, StaticOptimisation
+from .optimisation import StaticOptimisation
 
 #: Handlebar drive of thesis 3.6.2: +-8 deg at 1.25 Hz.
 THESIS_AMPLITUDE_DEG = 8.0
@@ -396,122 +393,8 @@ def run_study(ik, drive: StepperDrive = StepperDrive(), guess: NDArray = STEPPER
         status=sol.status[keep], residual=sol.residual[keep])
 
 
-# ----------------------------------------------------------------------------- report
-def format_table(result: StepperResult) -> str:
-    """The per-phase table: each bundle and its heads, mean activation in the pull and push
-    phases, the phase the thesis expects, the one observed, where the bundle peaks, and
-    whether the order holds; then the same verdicts with the cycle split by position."""
-    head = (f"{'bundle / muscle':<26} {'pull':>7} {'push':>7} {'expected':>9} "
-            f"{'observed':>9} {'peak at':>8} {'holds':>6}")
-    lines = [head, "-" * len(head)]
-    for c in result.checks:
-        lines.append(_row(c, f"{100 * c.peak_fraction:>7.1f}%"))
-        if len(c.bundle.muscles) > 1:
-            for m in c.bundle.muscles:
-                h = c.head_means[m]
-                lines.append(f"  {m:<24} {h[PULL]:>7.4f} {h[PUSH]:>7.4f}")
-    lines.append("expected order (thesis 3.6.2): pull = deltoid anterior + triceps, "
-                 "push = biceps + deltoid posterior: " + _verdict(result.checks))
-    lines.append(f"split by handlebar position instead ({SPLITS[BY_POSITION]}):")
-    for c in result.checks_by(BY_POSITION):
-        lines.append(_row(c, ""))
-    lines.append("expected order, split by position: " + _verdict(result.checks_by(BY_POSITION)))
-    return "\n".join(lines)
-
-
-def _row(c: PhaseCheck, peak: str) -> str:
-    return (f"{c.bundle.label:<26} {c.means[PULL]:>7.4f} {c.means[PUSH]:>7.4f} "
-            f"{c.bundle.expected:>9} {c.observed:>9} {peak:>8} {'yes' if c.holds else 'no':>6}")
-
-
-def _verdict(checks: tuple[PhaseCheck, ...]) -> str:
-    held = sum(c.holds for c in checks)
-    return (f"{'holds' if held == len(checks) else 'does not hold'} "
-            f"({held} of {len(checks)} bundles)")
-
-
-def describe(result: StepperResult) -> str:
-    """The study's heading: subject, drive, what the numbers are."""
-    d = result.drive
-    x = result.grip[:, 0]
-    retained = d.cycles - d.transient_cycles
-    return (f"Stepper (thesis 3.6.2, Fig. 35, after Huang et al.): preset {result.preset}, "
-            f"{result.side} arm, cockpit {result.cockpit}\n"
-            f"handlebar +-{math.degrees(d.amplitude):g} deg at {d.frequency:g} Hz (grip x "
-            f"{x.min():.3f} .. {x.max():.3f} m), {d.cycles} cycles at "
-            f"{1.0 / d.dt:g} Hz, first {d.transient_cycles} discarded, {retained} averaged; "
-            "gravity, no handle force\n"
-            "mean activation per phase (pull: first half of the cycle, hand toward the body; "
-            "push: second half); bundles = mean of their heads; peak at = % of the cycle from "
-            "the front turning point")
-
-
-def describe_health(result: StepperResult) -> str:
-    """Reserves, QP status and IK residuals in one line."""
-    statuses = ", ".join(f"{int(np.sum(result.status == code))} {name}"
-                         for code, name in STATUS_NAMES.items()
-                         if np.any(result.status == code))
-    res = result.ik_residual.max(axis=0)
-    return (f"reserves max |r| = {result.reserve_max.max():.3g} N m; QP: {statuses} "
-            f"(of {result.status.size}); IK residuals max {res[0]:.1e} / {res[1]:.1e} / "
-            f"{res[2]:.1e} (position / velocity / acceleration level)")
-
-
-# ----------------------------------------------------------------------------- files
-def csv_columns() -> list[str]:
-    """Column names of ``stepper.csv``."""
-    return (["time_s", "cycle", "cycle_fraction", "handlebar_angle_deg", "grip_x_m", "phase"]
-            + [f"{m}_activation" for m in REPORTED_MUSCLES] + ["reserve_max_Nm"])
-
-
-def _fmt(x: float) -> str:
-    return repr(float(x))  # shortest repr that round-trips exactly
-
-
-def csv_text(result: StepperResult) -> str:
-    """CSV text of the retained samples: time [s], cycle index, position in the cycle (0..1),
-    handlebar angle [deg], grip x [m], phase (pull/push), the reported muscles' activations,
-    max |reserve| [N m]."""
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(csv_columns())
-    acts = [result.muscle(m) for m in REPORTED_MUSCLES]
-    angle_deg = np.degrees(result.angle)
-    phase = result.phase
-    reserve = result.reserve_max
-    for k in range(result.t.size):
-        w.writerow([_fmt(result.t[k]), str(int(result.cycle[k])), _fmt(result.fraction[k]),
-                    _fmt(angle_deg[k]), _fmt(result.grip[k, 0]), str(phase[k])]
-                   + [_fmt(a[k]) for a in acts] + [_fmt(reserve[k])])
-    return buf.getvalue()
-
-
-def read_csv(path: str | Path) -> dict[str, NDArray]:
-    """Read ``stepper.csv`` back (:func:`read_csv_text` of the file)."""
-    return read_csv_text(Path(path).read_text(encoding="utf-8"))
-
-
-def read_csv_text(text: str) -> dict[str, NDArray]:
-    """Parse :func:`csv_text`: column name -> values (``phase`` as strings, ``cycle`` as
-    integers, the rest as floats)."""
-    reader = csv.reader(io.StringIO(text))
-    header = next(reader)
-    rows = [row for row in reader if row]
-    out: dict[str, NDArray] = {}
-    for i, name in enumerate(header):
-        column = [row[i] for row in rows]
-        if name == "phase":
-            out[name] = np.array(column, dtype=str)
-        elif name == "cycle":
-            out[name] = np.array([int(v) for v in column], dtype=np.int64)
-        else:
-            out[name] = np.array([float(v) for v in column], dtype=float)
-    return out
-
-
 __all__ = ["BUNDLES", "BY_MOTION", "BY_POSITION", "Bundle", "CYCLES", "ORDER_TOLERANCE",
-           "PHASES", "PULL", "PUSH", "PhaseCheck", "REPORTED_MUSCLES", "SPLITS", "STEPPER_GUESS", "SAMPLE_RATE_HZ",
-           "StepperDrive", "StepperResult", "THESIS_AMPLITUDE_DEG", "THESIS_FREQUENCY_HZ",
-           "THESIS_STATEMENT", "TRANSIENT_CYCLES", "bundle", "csv_columns", "csv_text",
-           "describe", "describe_health", "format_table", "forward_sign", "read_csv",
-           "read_csv_text", "run_study"]
+           "PHASES", "PULL", "PUSH", "PhaseCheck", "REPORTED_MUSCLES", "SAMPLE_RATE_HZ", "SPLITS",
+           "STEPPER_GUESS", "StepperDrive", "StepperResult", "THESIS_AMPLITUDE_DEG",
+           "THESIS_FREQUENCY_HZ", "THESIS_STATEMENT", "TRANSIENT_CYCLES", "bundle",
+           "forward_sign", "run_study"]

@@ -94,7 +94,7 @@ def _process_one(item, args: argparse.Namespace) -> int:
     for stage in summary.stages:
         print(f"  {stage.name}: {stage.summary()}")
     if args.report is not False:
-        from ..reports.run_report import write_report
+        from ..studies.report.page import write_report
 
         print(f"  report: {write_report(summary.output)}")
     return 0
@@ -129,7 +129,7 @@ def _process_many(todo, args: argparse.Namespace) -> int:
           f"{args.output / 'results.csv'} in {time.perf_counter() - start:.1f} s")
     print(sweep.table_text(results))
     if args.report is not False:
-        from ..reports.sweep_report import write_sweep_report
+        from ..studies.report.sweep_report import write_sweep_report
 
         print(f"  comparison report: {write_sweep_report(args.output)}")
     return 1 if failed else 0

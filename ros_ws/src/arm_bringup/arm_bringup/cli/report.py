@@ -22,8 +22,9 @@ def register(subparsers) -> None:
 def cmd_report(args: argparse.Namespace) -> int:
     import time
 
-    from ..reports.run_report import write_report
-    from ..reports.sweep_report import is_sweep, write_sweep_report
+    from ..studies.report.page import write_report
+    from ..studies.report.sweep_report import write_sweep_report
+    from ..studies.results import is_sweep
 
     start = time.perf_counter()
     writer = write_sweep_report if is_sweep(args.run_dir) else write_report

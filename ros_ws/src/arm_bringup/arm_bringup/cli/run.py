@@ -50,7 +50,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             print(f"  report: not written for a failed run (arm report {summary.output})")
         return 1
     if args.report:
-        from ..reports.run_report import write_report
+        from ..studies.report.page import write_report
 
         print(f"  report: {write_report(summary.output)}")
     return 0

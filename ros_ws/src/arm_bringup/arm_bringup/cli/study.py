@@ -12,15 +12,17 @@ writes `stepper.csv` and `stepper.png` (activations over the normalised cycle, l
 An IK failure (unreachable grip, ...) ends as one line `arm: error: ...` and exit code 2.
 
 `arm study bounce RUN_OR_LOG -o DIR` puts the identified arm in the collective-bounce loop of a
-hover rotorcraft (issue 12, `arm_bringup.bounce_study`): per frozen instant the biodynamic
+hover rotorcraft (issue 12, `arm_bringup.studies.bounce`): per frozen instant the biodynamic
 feedthrough, the critical gearing and the bounce mode, beside Mayo's passive pilot; a run, a
-sweep's folder of runs, or a log (processed first for `--preset` x `--tlam`).
+sweep's folder of runs, or a log (processed first for `--preset` x `--tlam`, here: the sweep is
+orchestration, above the studies).
+
+Each verb parses its arguments and calls the study (`arm_bringup.studies`): compute, then files.
 """
 
 from __future__ import annotations
 
 import argparse
-import io
 import math
 from pathlib import Path
 
@@ -144,9 +146,9 @@ _cycles = checked(int, lambda v: v >= 2, "need at least 2 cycles (the first is d
 
 
 def cmd_max_moments(args: argparse.Namespace) -> int:
-    from arm_dynamics.max_moments import format_summary, run_study
+    from arm_dynamics.max_moments import run_study
 
-    from ..reports.max_moments_plot import plot_study, write_results
+    from ..studies.max_moments.files import format_summary, plot_study, write_results
 
     model = ArmModel.preset(args.preset, args.side)  # bad preset/side raise before any output
     study = run_study(model)
@@ -164,9 +166,8 @@ def cmd_stepper(args: argparse.Namespace) -> int:
     from arm_ik.cockpit import load_cockpit
     from arm_ik.tracker import LeverIK
 
-    from arm_rostools.atomic import write_text_atomic
-
     from ..errors import ParameterError
+    from ..studies.stepper import files
 
     cockpit = load_cockpit(args.cockpit)  # bad cockpit/preset raise before any output
     ik = LeverIK(ArmModel.preset(args.preset, cockpit.side), cockpit)
@@ -177,39 +178,36 @@ def cmd_stepper(args: argparse.Namespace) -> int:
         raise ParameterError(str(exc)) from None
     result = stepper.run_study(ik, drive)  # an IK failure raises (one line, exit 2)
     out = Path(args.output)
-    write_text_atomic(out / "stepper.csv", stepper.csv_text(result))
-    write_stepper_png(result, out / "stepper.png")
-    print(stepper.describe(result))
-    print(stepper.format_table(result))
-    print(stepper.describe_health(result))
+    files.write_study(result, out)
+    print(files.describe(result))
+    print(files.format_table(result))
+    print(files.describe_health(result))
     print(f"wrote stepper.csv and stepper.png to {out}")
     return 0
 
 
 def cmd_tlam(args: argparse.Namespace) -> int:
-    from arm_impedance import studies
-
-    from .. import impedance_studies as istudies
+    from ..studies.tlam import compute, files
+    from ..studies.trace import describe_source, load_trace
 
     ArmModel.preset(args.preset, "left")  # a bad preset fails before the log is read
-    trace = istudies.load_trace(args.log)
-    study = istudies.run_tlam(trace, args.preset, args.time, args.levels,
-                              istudies.describe_source(args.log, trace))
-    paths = istudies.write_tlam(study, args.output)
-    print(studies.format_tlam_table(study))
+    trace = load_trace(args.log)
+    study = compute.run_tlam(trace, args.preset, args.time, args.levels,
+                             describe_source(args.log, trace))
+    paths = files.write_tlam(study, args.output)
+    print(files.format_tlam_table(study))
     print(f"wrote {', '.join(p.name for p in paths)} to {args.output}")
     return 0
 
 
 def cmd_body_types(args: argparse.Namespace) -> int:
-    from arm_impedance import studies
+    from ..studies.body_types import compute, files
+    from ..studies.trace import describe_source, load_trace
 
-    from .. import impedance_studies as istudies
-
-    trace = istudies.load_trace(args.log)
-    result = istudies.run_body_types(trace, istudies.describe_source(args.log, trace))
-    paths = istudies.write_body_types(result, args.output, trace)
-    print(studies.format_body_types_table(result))
+    trace = load_trace(args.log)
+    result = compute.run_body_types(trace, describe_source(args.log, trace))
+    paths = files.write_body_types(result, args.output, trace)
+    print(files.format_body_types_table(result))
     print(f"wrote {', '.join(p.name for p in paths)} to {args.output}")
     return 0
 
@@ -218,116 +216,61 @@ def cmd_bounce(args: argparse.Namespace) -> int:
     from arm_coupling.loop import MAX_GEARING
     from arm_coupling.rotorcraft import load_rotorcraft
 
-    from .. import bounce_study as bounce
-    from ..reports.run_report import default_output, write_report
-    from ..reports.sweep_report import is_sweep, write_sweep_report
+    from ..studies.bounce import compute, files, inputs
+    from ..studies.errors import BounceStudyError
+    from ..studies.report.page import write_report
+    from ..studies.report.sweep_report import write_sweep_report
+    from ..studies.results import INDEX, is_sweep, report_dir, sweep_report_dir
 
     # everything that can be refused is checked before any processing
     rotorcraft = load_rotorcraft(args.rotorcraft)
-    pilots = [bounce.load_pilot_model(p) for p in args.pilot_model]
-    gearing = bounce.NOMINAL_GEARING if args.gearing is None else args.gearing
+    pilots = [inputs.load_pilot_model(p) for p in args.pilot_model]
+    gearing = compute.NOMINAL_GEARING if args.gearing is None else args.gearing
     top = MAX_GEARING if args.max_gearing is None else args.max_gearing
     if top <= gearing:
-        raise bounce.BounceStudyError(f"--max-gearing {top:g} must exceed the nominal gearing "
-                                      f"{gearing:g}")
-    runs = bounce.resolve_input(args.input, args.output, args.preset, args.tlam, args.jobs)
-    study = bounce.run_study(runs, rotorcraft, gearing, top, pilots)
-    paths = bounce.write_study(study, args.output)
-    print(bounce.format_table(study))
+        raise BounceStudyError(f"--max-gearing {top:g} must exceed the nominal gearing "
+                               f"{gearing:g}")
+    runs = _bounce_runs(args)
+    study = compute.run_study(runs, rotorcraft, gearing, top, pilots)
+    paths = files.write_study(study, args.output)
+    print(files.format_table(study))
     print(f"wrote {', '.join(p.name for p in paths)} to {args.output}")
     # existing reports show the study from now on: each run's, and a sweep folder's page
     for run in study.runs:
-        index = default_output(run.path) / "index.html"
+        index = report_dir(run.path) / INDEX
         if index.exists():
             write_report(run.path)
             print(f"updated the report {index}")
-    if is_sweep(args.input) and (Path(args.input) / "report" / "index.html").exists():
+    if is_sweep(args.input) and (sweep_report_dir(args.input) / INDEX).exists():
         print(f"updated the sweep report {write_sweep_report(args.input)}")
     return 0
 
 
-# ----------------------------------------------------------------------------- stepper figure
-_HEAD_STYLES = ("-", "--")
-_BUNDLE_COLOURS = {"deltoid_anterior": "tab:red", "deltoid_posterior": "tab:blue",
-                   "biceps": "tab:green", "triceps": "tab:purple"}
+def _bounce_runs(args: argparse.Namespace) -> list[Path]:
+    """The runs ``arm study bounce`` studies: those at ``args.input``
+    (:func:`arm_bringup.studies.bounce.inputs.find_runs`), or, for a log or an input bag, the
+    runs of ``arm process`` for ``--preset`` x ``--tlam`` written into ``OUTPUT/runs``.
 
+    Raises:
+        BounceStudyError: No such input; --preset/--tlam with runs; a run that failed.
+        arm_bringup.sweep.SweepError: ``OUTPUT/runs`` exists and is not empty.
+    """
+    from .. import sweep
+    from ..studies.bounce.inputs import find_runs, needs_processing
+    from ..studies.errors import BounceStudyError
 
-def stepper_figure(result):
-    """The figure of the stepper study, laid out like thesis Fig. 35: one panel per Huang
-    bundle (its heads and their mean) over the normalised cycle, the pull half shaded, the
-    phase the thesis expects in each title; the handlebar angle and grip x on top. Drawn on
-    matplotlib's Agg canvas through the object-oriented API (no pyplot, no screen)."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    from arm_dynamics import stepper
-
-    fig = Figure(figsize=(9.0, 8.0), dpi=120)
-    FigureCanvasAgg(fig)
-    grid = fig.add_gridspec(3, 2, height_ratios=(0.8, 1.5, 1.5))
-    x = 100.0 * result.cycle_grid
-    top = fig.add_subplot(grid[0, :])
-    top.plot(x, result.cycle_mean(math.degrees(1.0) * result.angle), color="0.2", lw=1.5,
-             label="handlebar angle [deg]")
-    top.set_ylabel("handlebar [deg]")
-    twin = top.twinx()
-    twin.plot(x, 1e3 * result.cycle_mean(result.grip[:, 0]), color="tab:orange", lw=1.2,
-              ls="--", label="grip x [mm]")
-    twin.set_ylabel("grip x [mm]", color="tab:orange")
-    top.set_title("handlebar: pull (hand toward the body) then push (hand forward)",
-                  fontsize=9)
-    top.axvspan(0.0, 50.0, color="0.92", zorder=0)
-    for mid in (25.0, 75.0):
-        top.axvline(mid, color="0.5", ls=":", lw=1.0)
-        top.text(mid, 0.03, " mid position", transform=top.get_xaxis_transform(),
-                 fontsize=7, color="0.4", va="bottom")
-    top.set_xlim(0.0, 100.0)
-    top.grid(True, alpha=0.3)
-    for centre, name in ((12.5, "pull"), (62.5, "push")):
-        top.text(centre, 0.5, name, transform=top.get_xaxis_transform(), ha="center",
-                 va="center", fontsize=9, color="0.35")
-    top.legend(loc="upper left", fontsize=7)
-    twin.legend(loc="upper right", fontsize=7)
-    peak = max(float(result.cycle_mean(result.muscle(m)).max())
-               for m in stepper.REPORTED_MUSCLES)
-    ylim = max(0.02, 1.1 * peak)
-    for k, check in enumerate(result.checks):
-        b = check.bundle
-        ax = fig.add_subplot(grid[1 + k // 2, k % 2])
-        ax.axvspan(0.0, 50.0, color="0.92", zorder=0)
-        colour = _BUNDLE_COLOURS.get(b.key, "k")
-        if len(b.muscles) > 1:
-            for m, style in zip(b.muscles, _HEAD_STYLES):
-                ax.plot(x, result.cycle_mean(result.muscle(m)), color=colour, lw=1.0,
-                        ls=style, alpha=0.7, label=m.replace("_", " "))
-        ax.plot(x, result.cycle_mean(result.bundle_activation(b.key)), color=colour, lw=2.2,
-                label=f"{b.label}" + (" (mean of heads)" if len(b.muscles) > 1 else ""))
-        ax.set_xlim(0.0, 100.0)
-        ax.set_ylim(0.0, ylim)
-        ax.grid(True, alpha=0.3)
-        verdict = "holds" if check.holds else "does not hold"
-        ax.set_title(f"{b.label}: pull {check.means[stepper.PULL]:.3f}, push "
-                     f"{check.means[stepper.PUSH]:.3f}\nthesis: {b.expected}; observed: "
-                     f"{check.observed} ({verdict})", fontsize=9)
-        ax.legend(fontsize=7, loc="best")
-        if k // 2 == 1:
-            ax.set_xlabel("% of the handlebar cycle (from the front turning point)")
-        if k % 2 == 0:
-            ax.set_ylabel("activation")
-    d = result.drive
-    fig.suptitle(f"Stepper (thesis 3.6.2, Fig. 35, after Huang et al.): preset {result.preset}, "
-                 f"{result.side} arm\n+-{math.degrees(d.amplitude):g} deg at {d.frequency:g} Hz, "
-                 f"mean of {d.cycles - d.transient_cycles} cycles; gravity, no handle force; "
-                 "model activations only (Huang's EMG is not available as data)", fontsize=9)
-    fig.tight_layout()
-    return fig
-
-
-def write_stepper_png(result, path: str | Path) -> Path:
-    """Render :func:`stepper_figure` to PNG and write it atomically."""
-    from arm_rostools.atomic import write_bytes_atomic
-
-    buf = io.BytesIO()
-    stepper_figure(result).savefig(buf, format="png")
-    write_bytes_atomic(path, buf.getvalue())
-    return Path(path)
+    p = Path(args.input)
+    if needs_processing(p):
+        spec = sweep.SweepSpec(tuple(args.preset or ("collective_pilot",)), ("collective",),
+                               tuple(args.tlam or (0.0,)))
+        results = sweep.run_sweep(sweep.items([p], spec), Path(args.output) / "runs",
+                                  jobs=args.jobs)
+        failed = [r for r in results if not r.ok]
+        if failed:
+            raise BounceStudyError(f"{p}: {len(failed)} of {len(results)} runs failed, first: "
+                                   f"{failed[0].error}")
+        return [Path(r.bag) for r in results]
+    if args.preset is not None or args.tlam is not None:
+        raise BounceStudyError(f"{p}: --preset and --tlam apply to a log; a run was recorded "
+                               "with its own (give a log, or a folder of runs of arm process)")
+    return find_runs(p)

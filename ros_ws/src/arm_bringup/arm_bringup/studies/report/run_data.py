@@ -32,7 +32,7 @@ from arm_pipeline.diagnostics import StatusReport, read_status
 from arm_pipeline.errors import MessageContractError
 from arm_rostools.bags import BagDecodeError, BagMessage, BagReader
 
-from ..errors import ArmBringupError
+from ..errors import ReportError
 
 #: The topics a report reads (markers are not read; joint_states only without kinematics).
 READ_TOPICS = (T.COLLECTIVE, T.JOINT_KINEMATICS, T.JOINT_TORQUES, T.MUSCLE_ACTIVATIONS,
@@ -41,11 +41,6 @@ READ_TOPICS = (T.COLLECTIVE, T.JOINT_KINEMATICS, T.JOINT_TORQUES, T.MUSCLE_ACTIV
 #: Topics of which at least one must have messages for a bag to be a run of the pipeline.
 RUN_TOPICS = (T.COLLECTIVE, T.JOINT_STATES, T.JOINT_KINEMATICS, T.JOINT_TORQUES,
               T.MUSCLE_ACTIVATIONS, T.IMPEDANCE_LEVER)
-
-
-class ReportError(ArmBringupError):
-    """The bag cannot be reported on (not a run of the pipeline, a message breaking its
-    topic's contract); ``str()`` is one line naming the bag."""
 
 
 @dataclass(frozen=True)

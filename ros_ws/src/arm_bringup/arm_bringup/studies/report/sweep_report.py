@@ -2,7 +2,7 @@ r"""``arm report SWEEP_DIR``: the comparison page of an ``arm process`` sweep (F
 
 A sweep folder holds one bag per item and ``results.csv`` (:mod:`arm_bringup.sweep`). From
 them, :func:`write_sweep_report` writes ``SWEEP_DIR/report/`` (``index.html``, PNG and CSV
-files), in the style of the one-run report (:mod:`.run_report`):
+files), in the style of the one-run report (:mod:`.page`):
 
 - the results table (every item, its parameters, status or error, the key results);
 - ``lever_runs``: the lever's stiffness k and damping r at the frozen instants of every run;
@@ -20,7 +20,6 @@ so the page shows what the bags hold.
 
 from __future__ import annotations
 
-import csv
 import html
 from collections import defaultdict
 from dataclasses import dataclass
@@ -28,19 +27,37 @@ from pathlib import Path
 
 import numpy as np
 
-from arm_impedance.studies import (MESOMORPH, THESIS_BODY_TYPE_DIFFERENCES,
-                                   THESIS_TLAM_DAMPING_GAIN, THESIS_TLAM_STIFFNESS_GAIN)
 from arm_pipeline import topics as T
 from arm_pipeline.codecs import impedance as codec
-from arm_rostools.atomic import write_bytes_atomic, write_text_atomic
+from arm_rostools.atomic import write_text_atomic
 from arm_rostools.bags import BagReader
 
-from .run_data import ReportError
-from .run_report import (_CSS, _SCRIPT, FigureEntry, Section, _figure, _grid_table, _png,
-                         bounce_column, bounce_rows,
-                         absent_html, csv_text, section_html)
+from ..errors import ReportError
+from ..results import (
+    INDEX,
+    SCRIPT,
+    SWEEP_TABLE,
+    FigureEntry,
+    Section,
+    absent_html,
+    figure,
+    grid_table,
+    page_start,
+    read_rows,
+    rendered,
+    section_html,
+    sweep_report_dir,
+    write_figures,
+)
+from ..thesis import (
+    MESOMORPH,
+    THESIS_BODY_TYPE_DIFFERENCES,
+    THESIS_TLAM_DAMPING_GAIN,
+    THESIS_TLAM_STIFFNESS_GAIN,
+)
+from .bounce import bounce_column, bounce_rows
+from .plots import csv_text
 
-RESULTS = "results.csv"
 FIGURE_KEYS = ("lever_runs", "body_types", "tlam_levels", "bounce_runs")
 
 
@@ -62,11 +79,6 @@ class SweepRun:
         return self.row["status"] == "ok" and len(self.t) > 0
 
 
-def is_sweep(path: str | Path) -> bool:
-    """Whether ``path`` is a sweep folder (it holds ``results.csv``)."""
-    return (Path(path) / RESULTS).is_file()
-
-
 def _bag(folder: Path, row: dict[str, str]) -> Path:
     """The bag of an item's results row: as listed, or under the sweep folder (a moved
     sweep)."""
@@ -82,13 +94,12 @@ def read_sweep(path: str | Path) -> list[SweepRun]:
     """
     folder = Path(path)
     try:
-        with open(folder / RESULTS, newline="") as fh:
-            rows = list(csv.DictReader(fh))
+        rows = read_rows(folder / SWEEP_TABLE)
     except OSError as exc:
-        raise ReportError(f"{folder}: not a sweep folder ({RESULTS}: {exc.strerror})") from None
+        raise ReportError(f"{folder}: not a sweep folder ({SWEEP_TABLE}: {exc.strerror})") from None
     needed = {"item", "preset", "cockpit", "tlam_level", "status", "input", "bag"}
     if not rows or not needed <= set(rows[0]):
-        raise ReportError(f"{folder / RESULTS}: not the results table of arm process (needs "
+        raise ReportError(f"{folder / SWEEP_TABLE}: not the results table of arm process (needs "
                           f"the columns {', '.join(sorted(needed))})")
     out = []
     for row in rows:
@@ -120,7 +131,7 @@ def _groups(runs: list[SweepRun], vary: str) -> dict[tuple, dict[str, SweepRun]]
 
 
 def _lever_runs_figure(runs: list[SweepRun]) -> FigureEntry:
-    fig = _figure(10.0, 4.2, layout="constrained")
+    fig = figure(10.0, 4.2, layout="constrained")
     ax_k, ax_r = fig.subplots(1, 2)
     ok = [r for r in runs if r.ok]
     for run in ok:
@@ -133,7 +144,7 @@ def _lever_runs_figure(runs: list[SweepRun]) -> FigureEntry:
         ax.grid(alpha=0.3)
     if len(ok) <= 12:
         ax_r.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
-    png, size = _png(fig)
+    png, size = rendered(fig)
     columns = [[], [], [], []]
     for run in ok:
         for i in range(len(run.t)):
@@ -147,7 +158,7 @@ def _lever_runs_figure(runs: list[SweepRun]) -> FigureEntry:
 
 def _body_types(runs: list[SweepRun]) -> tuple[FigureEntry, list[list[str]]] | None:
     rows = []
-    for key, by_preset in _groups(runs, "preset").items():
+    for by_preset in _groups(runs, "preset").values():
         meso = by_preset.get(MESOMORPH)
         if meso is None or len(by_preset) < 2:
             continue
@@ -162,7 +173,7 @@ def _body_types(runs: list[SweepRun]) -> tuple[FigureEntry, list[list[str]]] | N
                          if thesis else "-", dk, dr, preset])
     if not rows:
         return None
-    fig = _figure(7.5, 3.8, layout="constrained")
+    fig = figure(7.5, 3.8, layout="constrained")
     ax = fig.subplots()
     x = np.arange(len(rows))
     ax.bar(x - 0.2, [100 * r[5] for r in rows], 0.4, label="ours: mean k_lever")
@@ -179,7 +190,7 @@ def _body_types(runs: list[SweepRun]) -> tuple[FigureEntry, list[list[str]]] | N
     ax.set_ylabel("difference against the mesomorph [%]")
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3, axis="y")
-    png, size = _png(fig)
+    png, size = rendered(fig)
     csv_cols = [[r[0] for r in rows], [r[1] for r in rows], [r[5] for r in rows],
                 [r[6] for r in rows]]
     entry = FigureEntry("body_types", "Body types against the mesomorph (Fig. 46)",
@@ -204,7 +215,7 @@ def _tlam_levels(runs: list[SweepRun]) -> tuple[FigureEntry, list[list[str]]] | 
                        [by_level[v].name for v in levels]))
     if not curves:
         return None
-    fig = _figure(10.0, 3.8, layout="constrained")
+    fig = figure(10.0, 3.8, layout="constrained")
     ax_k, ax_r = fig.subplots(1, 2)
     rows, cols = [], [[], [], [], []]
     for key, levels, gk, gr, names in curves:
@@ -222,7 +233,7 @@ def _tlam_levels(runs: list[SweepRun]) -> tuple[FigureEntry, list[list[str]]] | 
     for ax in (ax_k, ax_r):
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
-    png, size = _png(fig)
+    png, size = rendered(fig)
     entry = FigureEntry("tlam_levels", "Co-contraction along the torque-less mode (Fig. 45)",
                         "Time-mean lever stiffness and damping at each TLAM level over level "
                         "0 (the minimal activation), per log and preset, beside the thesis' "
@@ -253,7 +264,7 @@ def _bounce_runs(folder: Path, runs: list[SweepRun]
     def col(rows, key):
         return bounce_column(rows, key, folder)
 
-    fig = _figure(12.0, 4.2, layout="constrained")
+    fig = figure(12.0, 4.2, layout="constrained")
     ax = fig.subplots(1, 1)
     table, cols = [], [[], [], [], [], [], []]
     nominal = float(found[0][1][0].get("nominal_gearing") or "nan")
@@ -273,7 +284,7 @@ def _bounce_runs(folder: Path, runs: list[SweepRun]
     ax.set(xlabel="frozen instant t [s]", ylabel="critical gearing [rad/rad]")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
-    png, size = _png(fig)
+    png, size = rendered(fig)
     entry = FigureEntry(
         "bounce_runs", "Collective bounce",
         f"The critical collective gearing at each frozen instant of every item that arm study "
@@ -297,7 +308,7 @@ def _results_table(runs: list[SweepRun]) -> str:
              num(r.row, "k_lever [N m/rad]", ".3f"), num(r.row, "r_lever [N m s/rad]", ".4f"),
              num(r.row, "natural_frequency [Hz]", ".3f"), num(r.row, "damping_ratio", ".3f"),
              r.row.get("error", "")] for r in runs]
-    return _grid_table(header, rows, f"The {len(runs)} runs of the sweep ({RESULTS})")
+    return grid_table(header, rows, f"The {len(runs)} runs of the sweep ({SWEEP_TABLE})")
 
 
 def write_sweep_report(sweep_dir: str | Path, out_dir: str | Path | None = None) -> Path:
@@ -308,7 +319,7 @@ def write_sweep_report(sweep_dir: str | Path, out_dir: str | Path | None = None)
         ReportError: not a sweep folder, a bag missing.
     """
     folder = Path(sweep_dir)
-    out = Path(out_dir) if out_dir is not None else folder / "report"
+    out = Path(out_dir) if out_dir is not None else sweep_report_dir(folder)
     runs = read_sweep(folder)
     sections = [Section("runs", "Runs", tables=[_results_table(runs)])]
     absent = []
@@ -327,7 +338,7 @@ def write_sweep_report(sweep_dir: str | Path, out_dir: str | Path | None = None)
         header = (["item", "preset", "d k_lever", "d r_lever", "thesis dK / dR"]
                   if key == "body_types" else ["item", "TLAM level", "k gain", "r gain"])
         sections.append(Section(key, title, figures=[entry],
-                                tables=[_grid_table(header, rows, title)]))
+                                tables=[grid_table(header, rows, title)]))
     built = _bounce_runs(folder, runs)
     if built is None:
         absent.append(("Collective bounce", "no item has arm study bounce results (arm study "
@@ -335,33 +346,26 @@ def write_sweep_report(sweep_dir: str | Path, out_dir: str | Path | None = None)
     else:
         entry, rows = built
         title = "Collective bounce"
-        sections.append(Section("bounce_runs", title, figures=[entry], tables=[_grid_table(
+        sections.append(Section("bounce_runs", title, figures=[entry], tables=[grid_table(
             ["item", "static gain [deg/g]", "critical gearing, median (lowest)",
              "bounce ζ at nominal", "Mayo's dynamics: critical gearing"], rows, title)]))
     for stem in FIGURE_KEYS:
         for suffix in (".png", ".csv"):
             (out / f"{stem}{suffix}").unlink(missing_ok=True)
-    for s in sections:
-        for f in s.figures:
-            write_bytes_atomic(out / f"{f.key}.png", f.png)
-            for stem, text in f.csvs.items():
-                write_text_atomic(out / f"{stem}.csv", text)
-    index = out / "index.html"
+    write_figures(out, sections)
+    index = out / INDEX
     write_text_atomic(index, _page(folder, sections, absent))
     return index
 
 
 def _page(folder: Path, sections: list[Section], absent: list[tuple[str, str]]) -> str:
-    title = f"Sweep report: {folder.name}"
-    parts = [f"<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
-             f"<title>{html.escape(title)}</title><style>{_CSS}</style></head><body>",
-             f"<h1>{html.escape(title)}</h1>",
-             "<p>The runs of one <code>arm process</code> sweep compared; each run's own "
-             "report: <code>arm report " + html.escape(str(folder)) + "/ITEM</code>.</p>"]
+    parts = page_start(f"Sweep report: {folder.name}")
+    parts += ["<p>The runs of one <code>arm process</code> sweep compared; each run's own "
+              "report: <code>arm report " + html.escape(str(folder)) + "/ITEM</code>.</p>"]
     parts += [section_html(s) for s in sections]
     parts.append(absent_html(absent))
-    parts.append(f"{_SCRIPT}</body></html>\n")
+    parts.append(f"{SCRIPT}</body></html>\n")
     return "\n".join(parts)
 
 
-__all__ = ["SweepRun", "is_sweep", "read_sweep", "write_sweep_report"]
+__all__ = ["SweepRun", "read_sweep", "write_sweep_report"]

@@ -1,1 +1,0 @@
-"""Reports: figures and tables of the validation studies and runs (matplotlib, no screen)."""

@@ -1,0 +1,202 @@
+r"""The bounce study's numbers, no files: every recorded instant of a run rebuilt and closed
+with the rotorcraft (the package docstring, steps 1-3), the medians per run, the reference
+instant's root locus and frequency responses."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from arm_coupling.loop import MAX_GEARING, BounceLoop, BounceResult, analyse
+from arm_coupling.pilots import PassivePilot, second_order
+from arm_coupling.rotorcraft import HoverRotorcraft
+from arm_impedance.feedthrough import Feedthrough, feedthrough
+from arm_impedance.stage import ImpedanceStage
+from arm_pipeline import topics as T
+
+from ...stages import PIPELINE, settings
+from ..errors import BounceStudyError
+from .inputs import recorded_instants, tlam_level
+
+#: The nominal collective gearing [rad of blade pitch per rad of lever]: the thesis' lever
+#: travel of 35° (4.3.1) over about 17.5° of blade collective (an assumption, docs/decisions.md).
+NOMINAL_GEARING = 0.5
+
+
+#: g [m/s²], for the tables' deg per g.
+G0 = 9.80665
+
+
+#: Mayo's mesomorphic pilot, cockpit vertical acceleration to collective rotation, unit gain.
+MAYO_MESOMORPH = PassivePilot(
+    "Mayo mesomorph", (4.02, 555.4), (1.0, 13.31, 555.4),
+    "Mayo, The involuntary participation of a human pilot in a helicopter collective control "
+    "loop, 15th European Rotorcraft Forum, Amsterdam, 1989, 81.1-12 (the transfer function as "
+    "in MBDyn's tests/genel/statespace/mayo_meso; unit static gain)")
+
+
+@dataclass(frozen=True)
+class Instant:
+    """One frozen instant of one run: its feedthrough, the two pilot models (the arm's H and
+    Mayo's dynamics at its static gain) and the loop closed with each."""
+
+    t: float
+    feedthrough: Feedthrough
+    arm_pilot: PassivePilot
+    mayo_pilot: PassivePilot
+    arm: BounceResult
+    mayo: BounceResult
+
+    def pilot(self, key: str) -> PassivePilot:
+        """``"arm"`` or ``"mayo"``."""
+        return self.arm_pilot if key == "arm" else self.mayo_pilot
+
+
+@dataclass(frozen=True)
+class RunBounce:
+    """A run's instants. ``label``: preset and TLAM level."""
+
+    path: Path
+    label: str
+    preset: str
+    cockpit: str
+    tlam_level: float
+    instants: list[Instant]
+
+
+@dataclass(frozen=True)
+class Study:
+    """Everything the study computed."""
+
+    rotorcraft: HoverRotorcraft
+    nominal_gearing: float
+    max_gearing: float
+    runs: list[RunBounce]
+    pilots: list[tuple[PassivePilot, BounceResult]]  # published models with their own gain
+
+
+def impedance_stage(meta: dict[str, str], level: float) -> ImpedanceStage:
+    """The pipeline's impedance stage built with a run's settings (its metadata's preset and
+    cockpit, TLAM ``level``), fed only the recorded instants."""
+    entry = next(e for e in PIPELINE.entries if e.stage_type is ImpedanceStage)
+    # every sample it is fed is an instant: it is fed only the recorded instants, whatever
+    # schedule (frozen or every-N) recorded them; the lever bytes do not depend on it
+    run_settings = settings(meta["preset"], meta["cockpit"], tlam_level=level, every_samples=1)
+    return entry.build(run_settings)
+
+
+def analyse_run(path: Path, rotorcraft: HoverRotorcraft, nominal_gearing: float = NOMINAL_GEARING,
+                max_gearing: float = MAX_GEARING) -> RunBounce:
+    """Every recorded instant of the run at ``path`` (module docstring, steps 1-3).
+
+    Raises:
+        BounceStudyError: See :func:`.inputs.recorded_instants`; a recomputed lever message
+            that differs from the recorded one.
+    """
+    meta, instants = recorded_instants(path)
+    level = tlam_level(path, meta)
+    stage = impedance_stage(meta, level)
+    out = []
+    for stamp, kin, act, lever in instants:
+        produced = stage.offer(T.JOINT_KINEMATICS, kin) + stage.offer(T.MUSCLE_ACTIVATIONS, act)
+        recomputed = next((d for topic, d in produced if topic == T.IMPEDANCE_LEVER), None)
+        if recomputed != lever:
+            raise BounceStudyError(
+                f"{path}: the impedance rebuilt at {stamp * 1e-9:.3f} s differs from the "
+                "recorded one (another model version or other settings than the metadata's)")
+        result = stage.last_result
+        ft = feedthrough(stage.model, result.impedance)
+        t = stamp * 1e-9
+        arm = second_order(f"arm t={t:.1f} s", ft.acceleration_gain, ft.inertia, ft.damping,
+                           ft.stiffness, f"{path.name} at {t:.3f} s")
+        mayo = MAYO_MESOMORPH.scaled(ft.static_gain, name=f"{MAYO_MESOMORPH.name} at the arm's "
+                                     f"static gain, t={t:.1f} s")
+        out.append(Instant(t, ft, arm, mayo, analyse(rotorcraft, arm, nominal_gearing, max_gearing),
+                           analyse(rotorcraft, mayo, nominal_gearing, max_gearing)))
+    label = meta["preset"] + (f", TLAM {level:g}" if level else ", relaxed")
+    return RunBounce(path, label, meta["preset"], meta["cockpit"], level, out)
+
+
+def run_study(paths: Sequence[Path], rotorcraft: HoverRotorcraft,
+              nominal_gearing: float = NOMINAL_GEARING, max_gearing: float = MAX_GEARING,
+              pilots: Sequence[PassivePilot] = ()) -> Study:
+    """The study over the runs at ``paths`` and the published ``pilots`` (their own gain)."""
+    runs = [analyse_run(p, rotorcraft, nominal_gearing, max_gearing) for p in paths]
+    published = [(p, analyse(rotorcraft, p, nominal_gearing, max_gearing)) for p in pilots]
+    return Study(rotorcraft, nominal_gearing, max_gearing, runs, published)
+
+
+def loop_gain(result: BounceResult, static_gain: float) -> float | None:
+    """The critical loop gain G_crit |H(0)| [rad of blade pitch per m/s²] (None: stable)."""
+    return None if result.critical_gearing is None else result.critical_gearing * abs(static_gain)
+
+
+def _median(values: Sequence[float | None]) -> float | None:
+    """The median of the values that are not None (None if none)."""
+    finite = [v for v in values if v is not None]
+    return float(np.median(finite)) if finite else None
+
+
+def _lowest(values: Sequence[float | None]) -> float | None:
+    """The smallest of the values that are not None (None if none)."""
+    finite = [v for v in values if v is not None]
+    return min(finite) if finite else None
+
+
+def summary(run: RunBounce) -> dict[str, float | None | str | int]:
+    """Medians over the run's instants (the lowest critical gearing too)."""
+    ins = run.instants
+    return {
+        "run": run.path.name, "label": run.label, "instants": len(ins),
+        "static_gain_deg_per_g": _median([math.degrees(i.feedthrough.static_gain) * G0
+                                          for i in ins]),
+        "natural_frequency_hz": _median([i.feedthrough.natural_frequency / (2 * math.pi)
+                                         for i in ins]),
+        "damping_ratio": _median([i.feedthrough.damping_ratio for i in ins]),
+        "critical_gearing_lowest": _lowest([i.arm.critical_gearing for i in ins]),
+        "critical_gearing_median": _median([i.arm.critical_gearing for i in ins]),
+        "crossing_frequency_hz": _median([i.arm.crossing_frequency_hz for i in ins]),
+        "bounce_damping_ratio_at_nominal": _median([i.arm.bounce_damping_ratio for i in ins]),
+        "mayo_critical_gearing_median": _median([i.mayo.critical_gearing for i in ins]),
+        "mayo_crossing_frequency_hz": _median([i.mayo.crossing_frequency_hz for i in ins]),
+        "mayo_bounce_damping_ratio_at_nominal": _median([i.mayo.bounce_damping_ratio
+                                                         for i in ins]),
+    }
+
+
+def reference_instant(study: Study) -> tuple[RunBounce, Instant]:
+    """The instant the root locus is drawn at: the first run's instant of median k."""
+    run = study.runs[0]
+    ks = [i.feedthrough.stiffness for i in run.instants]
+    return run, run.instants[int(np.argsort(ks)[len(ks) // 2])]
+
+
+def root_locus(study: Study, points: int = 240) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """Gearings (points,) from max_gearing·1e-3 to max_gearing and, per pilot, the roots
+    (points, n) at the reference instant."""
+    _, inst = reference_instant(study)
+    gearings = np.geomspace(study.max_gearing * 1e-3, study.max_gearing, points)
+    return gearings, {key: BounceLoop(study.rotorcraft, inst.pilot(key)).root_locus(gearings)
+                      for key in ("arm", "mayo")}
+
+
+#: Frequencies of the frequency responses [Hz].
+FREQUENCIES = np.geomspace(0.05, 20.0, 400)
+
+
+def frequency_responses(study: Study) -> dict[str, np.ndarray]:
+    """At the reference instant, over :data:`FREQUENCIES` [Hz] (complex each): the arm's H and
+    Mayo's at its gain [rad per m/s²], the rotorcraft's P = a_z/δθ [m/s² per rad], and the open
+    loops G_nom P H of both (the loop closes on 1 − G P H = 0: unstable where it circles +1)."""
+    _, inst = reference_instant(study)
+    f = FREQUENCIES
+    arm, mayo = inst.arm_pilot.response(f), inst.mayo_pilot.response(f)
+    p = study.rotorcraft.acceleration_response(f)
+    g = study.nominal_gearing
+    return {"arm": arm, "mayo": mayo, "rotorcraft": p, "loop_arm": g * p * arm,
+            "loop_mayo": g * p * mayo}
+

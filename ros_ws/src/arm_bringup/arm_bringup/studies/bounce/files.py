@@ -1,0 +1,165 @@
+"""The bounce study's files and printed table: ``bounce.csv`` (one row per run and instant),
+``summary.csv`` (per run), ``pilots.csv``, ``root_locus.csv``, ``frequency_response.csv``, the
+three PNGs (:mod:`.figures`) and each run's own rows (``<bag>/bounce/bounce.csv``, for its
+report)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from arm_rostools.atomic import write_bytes_atomic, write_text_atomic
+
+from ..results import BOUNCE_CSV, bounce_csv, png, rows_text
+from .compute import (
+    FREQUENCIES,
+    G0,
+    MAYO_MESOMORPH,
+    RunBounce,
+    Study,
+    _median,
+    frequency_responses,
+    loop_gain,
+    root_locus,
+    summary,
+)
+from .figures import critical_gearing_figure, feedthrough_figure, root_locus_figure
+
+
+def _num(x: float | None, fmt: str = ".6g") -> str:
+    """A number of the tables at 6 significant digits, None empty."""
+    return "" if x is None else format(x, fmt)
+
+
+INSTANT_COLUMNS = (
+    "run", "preset", "tlam_level", "t_s", "k_lever_Nm_per_rad", "r_lever_Nms_per_rad",
+    "m_lever_kgm2", "b_kgm", "static_gain_rad_per_mps2", "static_gain_deg_per_g",
+    "natural_frequency_hz", "damping_ratio", "critical_gearing", "crossing_frequency_hz",
+    "critical_loop_gain_rad_per_mps2", "bounce_frequency_hz", "bounce_damping_ratio", "margin",
+    "mayo_critical_gearing", "mayo_crossing_frequency_hz", "mayo_critical_loop_gain_rad_per_mps2",
+    "mayo_bounce_frequency_hz", "mayo_bounce_damping_ratio", "rotorcraft", "nominal_gearing")
+
+
+def instant_rows(run: RunBounce, study: Study) -> list[list[str]]:
+    """One row per instant, :data:`INSTANT_COLUMNS`."""
+    rows = []
+    for i in run.instants:
+        f = i.feedthrough
+        rows.append([run.path.name, run.preset, _num(run.tlam_level), _num(i.t, ".3f"),
+                     _num(f.stiffness), _num(f.damping), _num(f.inertia),
+                     _num(f.acceleration_gain), _num(f.static_gain),
+                     _num(math.degrees(f.static_gain) * G0),
+                     _num(f.natural_frequency / (2 * math.pi)), _num(f.damping_ratio),
+                     _num(i.arm.critical_gearing), _num(i.arm.crossing_frequency_hz),
+                     _num(loop_gain(i.arm, f.static_gain)), _num(i.arm.bounce_frequency_hz),
+                     _num(i.arm.bounce_damping_ratio), _num(i.arm.margin),
+                     _num(i.mayo.critical_gearing), _num(i.mayo.crossing_frequency_hz),
+                     _num(loop_gain(i.mayo, f.static_gain)), _num(i.mayo.bounce_frequency_hz),
+                     _num(i.mayo.bounce_damping_ratio), study.rotorcraft.name,
+                     _num(study.nominal_gearing)])
+    return rows
+
+
+SUMMARY_COLUMNS = ("run", "label", "instants", "static_gain_deg_per_g", "natural_frequency_hz",
+                   "damping_ratio", "critical_gearing_lowest", "critical_gearing_median",
+                   "crossing_frequency_hz", "bounce_damping_ratio_at_nominal",
+                   "mayo_critical_gearing_median", "mayo_crossing_frequency_hz",
+                   "mayo_bounce_damping_ratio_at_nominal")
+
+
+def _cell(v) -> str:
+    """A cell of the printed table (None: stable, no crossing found)."""
+    if v is None:
+        return "stable"
+    if isinstance(v, float):
+        return f"{v:.3g}"
+    return str(v)
+
+
+def format_table(study: Study) -> str:
+    """The printed table: one line per run, then the published pilot models."""
+    r = study.rotorcraft
+    lines = [f"Collective bounce: {r.name}, hover; nominal gearing G = {study.nominal_gearing:g} "
+             f"rad/rad; critical gearing searched up to {study.max_gearing:g}",
+             "run                          static gain  f_n   zeta   G_crit (lowest, median)"
+             "  f_cross  zeta_bounce@G_nom | Mayo dynamics at our gain: G_crit  f_cross  zeta",
+             "                             [deg/g]      [Hz]                              "
+             "  [Hz]                       |                            [Hz]"]
+    for run in study.runs:
+        s = summary(run)
+        lines.append(
+            f"{run.label[:28]:<28} {_cell(s['static_gain_deg_per_g']):>10}  "
+            f"{_cell(s['natural_frequency_hz']):>5} {_cell(s['damping_ratio']):>5}  "
+            f"{_cell(s['critical_gearing_lowest']):>8} {_cell(s['critical_gearing_median']):>8}"
+            f"        {_cell(s['crossing_frequency_hz']):>6}  "
+            f"{_cell(s['bounce_damping_ratio_at_nominal']):>8}           | "
+            f"{_cell(s['mayo_critical_gearing_median']):>27} "
+            f"{_cell(s['mayo_crossing_frequency_hz']):>7} "
+            f"{_cell(s['mayo_bounce_damping_ratio_at_nominal']):>5}")
+    for pilot, res in study.pilots:
+        lines.append(f"{pilot.name[:28]:<28} {_cell(math.degrees(pilot.dc_gain) * G0):>10}  "
+                     f"G_crit {_cell(res.critical_gearing)} at {_cell(res.crossing_frequency_hz)}"
+                     f" Hz, bounce zeta {res.bounce_damping_ratio:.3g} at G_nom")
+    lines.append("G_crit x |static gain| (the critical loop gain, rad of blade pitch per m/s^2) "
+                 "compares pilots whatever their gain: see summary.csv and bounce.csv.")
+    return "\n".join(lines)
+
+
+def pilot_rows(study: Study) -> list[list[str]]:
+    """The pilot models: Mayo's shape (its loop gain from the first run's instants) and the
+    published ones with their own gain."""
+    rows = []
+    mayo_gains = [loop_gain(i.mayo, i.feedthrough.static_gain)
+                  for run in study.runs for i in run.instants]
+    poles = " ".join(f"{p.real:.4g}{p.imag:+.4g}j" for p in MAYO_MESOMORPH.poles)
+    rows.append([MAYO_MESOMORPH.name, "1 (unit shape; used at the arm's static gain)", poles,
+                 _num(_median(mayo_gains)), "", "", MAYO_MESOMORPH.source])
+    for pilot, res in study.pilots:
+        poles = " ".join(f"{p.real:.4g}{p.imag:+.4g}j" for p in pilot.poles)
+        rows.append([pilot.name, _num(pilot.dc_gain), poles,
+                     _num(loop_gain(res, pilot.dc_gain)), _num(res.critical_gearing),
+                     _num(res.crossing_frequency_hz), pilot.source])
+    return rows
+
+
+PILOT_COLUMNS = ("pilot", "static_gain_rad_per_mps2", "poles_per_s",
+                 "critical_loop_gain_rad_per_mps2", "critical_gearing", "crossing_frequency_hz",
+                 "source")
+
+
+def write_study(study: Study, out: str | Path) -> list[Path]:
+    """CSV and PNG files into ``out``; each run's own rows into ``<bag>/bounce/bounce.csv``.
+    Returns the paths written into ``out``."""
+    out = Path(out)
+    all_rows = [row for run in study.runs for row in instant_rows(run, study)]
+    paths = [out / BOUNCE_CSV, out / "summary.csv", out / "pilots.csv", out / "root_locus.csv",
+             out / "root_locus.png", out / "critical_gearing.png", out / "feedthrough.png",
+             out / "frequency_response.csv"]
+    write_text_atomic(paths[0], rows_text(INSTANT_COLUMNS, all_rows))
+    write_text_atomic(paths[1], rows_text(SUMMARY_COLUMNS, [[_num(v) if isinstance(v, float) or v is
+                                                        None else str(v) for v in
+                                                        summary(run).values()]
+                                                       for run in study.runs]))
+    write_text_atomic(paths[2], rows_text(PILOT_COLUMNS, pilot_rows(study)))
+    gearings, loci = root_locus(study)
+    header = ["gearing"] + [f"{key}_root{j + 1}_{part}" for key, roots in loci.items()
+                            for j in range(roots.shape[1]) for part in ("re", "im")]
+    rows = [[_num(g)] + [_num(v) for roots in loci.values() for r in roots[n]
+                         for v in (r.real, r.imag)] for n, g in enumerate(gearings)]
+    write_text_atomic(paths[3], rows_text(header, rows))
+    responses = frequency_responses(study)
+    write_bytes_atomic(paths[4], png(root_locus_figure(study, gearings, loci)))
+    write_bytes_atomic(paths[5], png(critical_gearing_figure(study)))
+    write_bytes_atomic(paths[6], png(feedthrough_figure(study, responses)))
+    header = ["frequency_hz"] + [f"{key}_{part}" for key in responses for part in ("abs", "deg")]
+    rows = [[_num(fi)] + [_num(v) for h in responses.values()
+                          for v in (abs(h[n]), math.degrees(np.angle(h[n])))]
+            for n, fi in enumerate(FREQUENCIES)]
+    write_text_atomic(paths[7], rows_text(header, rows))
+    for run in study.runs:
+        write_text_atomic(bounce_csv(run.path),
+                          rows_text(INSTANT_COLUMNS, instant_rows(run, study)))
+    return paths
+

@@ -1,0 +1,97 @@
+"""The run report's collective-bounce figure, from the run's ``arm study bounce`` rows
+(``<bag>/bounce/bounce.csv``), and the reader of those rows (the sweep page's too)."""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..errors import ReportError
+from ..results import FigureEntry, bounce_csv, figure, read_rows, rendered
+from .plots import csv_text
+from .run_data import RunData
+
+
+def bounce_rows(bag: Path) -> list[dict[str, str]]:
+    """The rows of ``arm study bounce`` for the run at ``bag`` (``<bag>/bounce/bounce.csv``),
+    or none (also what the sweep page reads).
+
+    Raises:
+        ReportError: the file exists but cannot be read as CSV.
+    """
+    path = bounce_csv(bag)
+    if not path.is_file():
+        return []
+    try:
+        return read_rows(path)
+    except (OSError, UnicodeDecodeError, csv.Error) as exc:
+        raise ReportError(f"{path}: cannot read the bounce study's results: {exc}") from None
+
+
+def bounce_column(rows: list[dict[str, str]], key: str, where: Path) -> NDArray[np.float64]:
+    """One numeric column of :func:`bounce_rows` (an empty cell: nan: no crossing found).
+
+    Raises:
+        ReportError: the column is missing or a cell is not a number (naming ``where``).
+    """
+    try:
+        return np.array([float(r[key]) if r[key] else math.nan for r in rows])
+    except (KeyError, ValueError) as exc:
+        raise ReportError(f"{where}: the bounce study's results lack a column or a number "
+                          f"({exc}): run arm study bounce again") from None
+
+
+def bounce_figure(run: RunData, rows: list[dict[str, str]]) -> FigureEntry:
+    """The collective-bounce study of this run: the critical gearing over the frozen instants
+    (the identified arm, and Mayo's dynamics at its static gain) and the bounce mode's damping
+    at the nominal gearing."""
+    t = bounce_column(rows, "t_s", run.path)
+    cols = {k: bounce_column(rows, k, run.path) for k in (
+        "critical_gearing", "mayo_critical_gearing", "bounce_damping_ratio",
+        "mayo_bounce_damping_ratio", "crossing_frequency_hz", "static_gain_deg_per_g")}
+    nominal = float(bounce_column(rows[:1], "nominal_gearing", run.path)[0])
+    if "rotorcraft" not in rows[0]:
+        raise ReportError(f"{run.path}: the bounce study's results lack a column or a number "
+                          "('rotorcraft'): run arm study bounce again")
+    craft = rows[0]["rotorcraft"]
+    fig = figure(9.0, 4.2)
+    ax, ax2 = fig.subplots(1, 2)
+    ax.semilogy(t, cols["critical_gearing"], "o-", color="tab:blue", label="identified arm")
+    ax.semilogy(t, cols["mayo_critical_gearing"], "s--", color="k",
+                label="Mayo's dynamics at our static gain")
+    ax.axhline(nominal, color="tab:red", lw=0.8, label=f"nominal gearing {nominal:g}")
+    ax.set_xlabel("frozen instant t [s]")
+    ax.set_ylabel("critical gearing [rad/rad]")
+    ax.set_title(f"loss of stability, {craft}", fontsize=9)
+    ax.legend(fontsize=8)
+    ax.grid(True, alpha=0.3)
+    ax2.plot(t, cols["bounce_damping_ratio"], "o-", color="tab:blue", label="identified arm")
+    ax2.plot(t, cols["mayo_bounce_damping_ratio"], "s--", color="k", label="Mayo's dynamics")
+    ax2.axhline(0.0, color="0.6", lw=0.8)
+    ax2.set_xlabel("frozen instant t [s]")
+    ax2.set_ylabel("bounce damping ratio [-]")
+    ax2.set_title(f"bounce mode at the nominal gearing {nominal:g}", fontsize=9)
+    ax2.legend(fontsize=8)
+    ax2.grid(True, alpha=0.3)
+    fig.suptitle("Collective bounce (arm study bounce)", fontsize=10)
+    fig.tight_layout()
+    png, size = rendered(fig)
+    text = csv_text(["t [s]", "static gain [deg/g]", "critical gearing [rad/rad]",
+                     "crossing frequency [Hz]", "bounce damping ratio [-]",
+                     "Mayo critical gearing [rad/rad]", "Mayo bounce damping ratio [-]"],
+                    [t, cols["static_gain_deg_per_g"], cols["critical_gearing"],
+                     cols["crossing_frequency_hz"], cols["bounce_damping_ratio"],
+                     cols["mayo_critical_gearing"], cols["mayo_bounce_damping_ratio"]])
+    return FigureEntry(
+        "bounce", "Collective bounce",
+        "The arm's biodynamic feedthrough at each frozen instant (cockpit vertical acceleration "
+        "to lever rotation, b/(m s^2 + r s + k)) closed with the hover rotorcraft through the "
+        "collective gearing: left, the gearing at which the loop loses stability; right, the "
+        "bounce mode's damping at the nominal gearing. Dashed: Mayo's mesomorph dynamics at "
+        "the arm's static gain. From <bag>/bounce/bounce.csv (arm study bounce).",
+        png, size, {"bounce": text})
+
