@@ -158,7 +158,7 @@ def page_html(run: RunData, sections: Sequence[Section], absent: Sequence[tuple[
     parts += [section_html(s) for s in sections]
     parts.append(absent_html(absent))
     parts.append(f"<p class=\"absent\">Written by <code>arm report</code> "
-                 f"(arm_bringup.reports.run_report).</p>{SCRIPT}</body></html>\n")
+                 f"(arm_bringup.studies.report).</p>{SCRIPT}</body></html>\n")
     return "\n".join(parts)
 
 
