@@ -15,11 +15,13 @@ PACKAGES := $(sort $(dir $(wildcard ros_ws/src/*/setup.py)))
 
 setup: $(KERNELS)
 
+# pip --no-compile: no .pyc for the thousands of modules never imported (scipy, dask, ...);
+# Python writes those it imports, in the venv, the first time
 $(STAMP): requirements.txt constraints.txt $(wildcard ros_ws/src/*/setup.py)
 	@echo "make: setting up $(VENV) (first time on a fresh machine: about 35 s)"
 	@$(PYTHON) -m venv $(VENV)
-	@$(BIN)/pip install --disable-pip-version-check -r requirements.txt -c constraints.txt \
-		> $(VENV)/pip.log 2>&1 || { cat $(VENV)/pip.log; exit 1; }
+	@$(BIN)/pip install --disable-pip-version-check --no-compile -r requirements.txt \
+		-c constraints.txt > $(VENV)/pip.log 2>&1 || { cat $(VENV)/pip.log; exit 1; }
 	@$(BIN)/pip install --disable-pip-version-check --no-deps --no-build-isolation \
 		$(foreach p,$(PACKAGES),-e $(p)) >> $(VENV)/pip.log 2>&1 || { cat $(VENV)/pip.log; exit 1; }
 	@touch $@

@@ -29,10 +29,12 @@ def test_every_package_with_kernels_has_one_entry_upstream_first():
     assert [u.name for u in kc.upstream(kc.KernelPackage.of("arm_ik"))] == ["arm_model"]
 
 
-def test_waves_put_each_set_after_the_sets_it_calls():
-    waves = kc.waves(kc.KERNELS)
-    assert [[e.name for e in w] for w in waves] == [
-        ["arm_model"], ["arm_ik", "arm_dynamics", "arm_impedance"]]
+def test_a_set_starts_after_the_sets_it_calls_or_on_an_idle_core():
+    model, ik, dynamics, impedance = kc.KERNELS
+    assert kc._next([model, ik, dynamics, impedance], set()) is model
+    # the model compiling, a second core free: the IK starts rather than the core idling
+    assert kc._next([ik, dynamics, impedance], set()) is ik
+    assert kc._next([dynamics, impedance], {"arm_model"}) is dynamics
 
 
 def _fake_package(root: Path, name: str, upstream: str | None = None) -> kc.KernelPackage:
@@ -84,8 +86,7 @@ def fake_table(tmp_path, monkeypatch):
 def test_a_compiled_kernel_set_is_kept_and_a_stale_one_removed(fake_table, capsys):
     table, stale = fake_table
     assert kc.missing(table) == [e.name for e in table]
-    assert [[e.name for e in w] for w in kc.waves(table)] == [[table[0].name], [table[1].name]]
-    assert kc.main(table) == 0
+    assert kc.main(table, workers=1) == 0  # the base first, then the set that calls it
     for entry in table:
         cache = entry.load().cache_dir
         # compiled by its warm-up, and still there after the prune that followed
@@ -99,7 +100,7 @@ def test_a_set_missing_from_the_table_is_what_the_prune_removes(fake_table):
     """The failure the single table prevents: a kernel set compiled by a warm-up but not in
     the list the prune keeps loses its cache at once."""
     (base, down), _ = fake_table
-    assert kc.main((base, down)) == 0
+    assert kc.main((base, down), workers=2) == 0  # both at once
     removed = kc._prune((base,))
     assert removed == [down.load().cache_dir.name]
     assert kc.missing((base, down)) == [down.name]

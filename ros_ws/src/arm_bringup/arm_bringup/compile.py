@@ -1,20 +1,24 @@
 """``python -m arm_bringup.compile``: compile every numba kernel once, into the kernel cache.
 
-``make setup`` runs it, so that no user-facing command pays the compile (about 40 s of
-LLVM on a fresh machine; a cached load afterwards takes well under a second). The model's,
-the IK's, the dynamics' and the impedance's kernels compile in parallel processes (each links
-the model's it calls). Cache folders of older kernel sources are removed. Exit 1 if a compile
-fails.
+``make setup`` runs it, so that no user-facing command pays the compile (a cached load
+afterwards takes well under a second). Every package with kernels is one entry of
+:data:`KERNELS`. The sets compile in one process per core, each started as soon as the sets
+it calls are compiled, so that it loads their machine code from the cache instead of
+compiling it again (when all four started at once, each compiled the model's kernels it
+calls: a quarter more CPU time in all); a core that would otherwise idle starts the next set
+at once (:func:`_next`). Cache folders of older kernel sources are removed.
+Exit 1 if a compile fails.
 """
 
 from __future__ import annotations
 
 import importlib
+import os
 import shutil
 import sys
 import time
 from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -107,44 +111,51 @@ def upstream(entry: KernelPackage) -> list[KernelSet]:
     return list(found.values())
 
 
-def waves(table: Sequence[KernelPackage] = KERNELS) -> list[list[KernelPackage]]:
-    """``table`` in compile waves: each set after the sets it calls, whose machine code it
-    then loads from the cache instead of compiling it again in its own process."""
-    wave_of: dict[str, int] = {}
-    for entry in table:  # upstream first
-        ups = [wave_of[u.name] for u in upstream(entry) if u.name in wave_of]
-        wave_of[entry.name] = 1 + max(ups, default=-1)
-    out: list[list[KernelPackage]] = [[] for _ in range(max(wave_of.values(), default=-1) + 1)]
-    for entry in table:
-        out[wave_of[entry.name]].append(entry)
-    return out
+def _next(pending: list[KernelPackage], done: set[str]) -> KernelPackage:
+    """The set to start on a free core: the first whose upstream sets are compiled (it loads
+    their machine code from the cache), else the first pending one (rather than leave the
+    core idle: it compiles the upstream kernels it calls itself, as they all did when every
+    set started at once)."""
+    for entry in pending:
+        if all(u.name in done for u in upstream(entry)):
+            return entry
+    return pending[0]
 
 
 class CompileError(RuntimeError):
     """A warm-up failed: which package, and why."""
 
 
-def _compile(table: Sequence[KernelPackage]) -> dict[str, float]:
-    """Run the warm-ups, wave after wave, each wave's in parallel processes; seconds each."""
-    times: dict[str, float] = {}
-    for wave in waves(table):
-        with ProcessPoolExecutor(max_workers=len(wave)) as pool:
-            futures = [(e.name, pool.submit(_warm, e.warm_up)) for e in wave]
-            for name, future in futures:
+def _compile(table: Sequence[KernelPackage], workers: int) -> dict[str, float]:
+    """Run the warm-ups in ``workers`` processes, each set as soon as a process is free
+    (:func:`_next`); seconds each."""
+    pending, done, times = list(table), set(), {}
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        running: dict[Future, str] = {}
+        while pending or running:
+            while pending and len(running) < workers:
+                entry = _next(pending, done)
+                pending.remove(entry)
+                running[pool.submit(_warm, entry.warm_up)] = entry.name
+            finished, _ = wait(running, return_when=FIRST_COMPLETED)
+            for future in finished:
+                name = running.pop(future)
                 try:
                     times[name] = future.result()
                 except Exception as exc:
                     raise CompileError(f"{name}: {type(exc).__name__}: {exc}") from exc
+                done.add(name)
     return times
 
 
-def main(table: Sequence[KernelPackage] = KERNELS) -> int:
-    """Compile ``table``'s kernels, prune the stale caches; 0, or 1 if a compile failed."""
+def main(table: Sequence[KernelPackage] = KERNELS, workers: int | None = None) -> int:
+    """Compile ``table``'s kernels in ``workers`` processes (default: one per core), prune the
+    stale caches; 0, or 1 if a compile failed."""
     from arm_model.kernels.jit import cache_root
 
     start = time.perf_counter()
     try:
-        times = _compile(table)
+        times = _compile(table, workers or max(2, os.cpu_count() or 1))
     except CompileError as exc:  # a compile error: say which, no traceback wall
         print(f"arm_bringup.compile: kernel compile failed: {exc}", file=sys.stderr)
         return 1
