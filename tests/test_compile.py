@@ -30,11 +30,15 @@ def test_every_package_with_kernels_has_one_entry_upstream_first():
 
 
 def test_a_set_starts_after_the_sets_it_calls_or_on_an_idle_core():
-    model, ik, dynamics, impedance = kc.KERNELS
+    model, ik, dynamics, impedance = (kc._Task(e, "warm_up") for e in kc.KERNELS)
     assert kc._next([model, ik, dynamics, impedance], set()) is model
-    # the model compiling, a second core free: the IK starts rather than the core idling
+    # the model compiling, a core free: the IK starts rather than the core idling
     assert kc._next([ik, dynamics, impedance], set()) is ik
     assert kc._next([dynamics, impedance], {"arm_model"}) is dynamics
+    # the model's warm-up in halves, each a task of its own
+    assert kc.KERNELS[0].parts() == ["arm_model.warmup:warm_up_kinematics",
+                                     "arm_model.warmup:warm_up_dynamics"]
+    assert kc.KERNELS[1].parts() == ["arm_ik.warmup:warm_up"]
 
 
 def _fake_package(root: Path, name: str, upstream: str | None = None) -> kc.KernelPackage:
@@ -63,8 +67,18 @@ def _fake_package(root: Path, name: str, upstream: str | None = None) -> kc.Kern
         """))
     (root / name / "warmup.py").write_text(textwrap.dedent("""\
         def warm_up():
+            for part in PARTS:
+                part()
+
+        def warm_float():
             from .kernels.ops import twice
             twice(1.5)
+
+        def warm_int():
+            from .kernels.ops import twice
+            twice(3)
+
+        PARTS = (warm_float, warm_int)
         """))
     return kc.KernelPackage.of(name)
 
@@ -93,7 +107,10 @@ def test_a_compiled_kernel_set_is_kept_and_a_stale_one_removed(fake_table, capsy
         assert cache.is_dir() and any(cache.rglob("*.nbi")), entry.name
     assert not stale.exists()
     assert kc.missing(table) == []
-    assert "removed 1 stale" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "removed 1 stale" in out
+    assert f"{table[0].name}:warm_float" in out and f"{table[0].name}:warm_int" in out
+    assert "check" in out
 
 
 def test_a_set_missing_from_the_table_is_what_the_prune_removes(fake_table):

@@ -35,7 +35,9 @@ class KernelPackage:
     Attributes:
         name: The package (names the kernel set and its cache folder).
         kernel_set: ``"module:attribute"`` of its ``KernelSet`` (``pkg.kernels.jit:kernel``).
-        warm_up: The module with ``warm_up()`` (``pkg.warmup``).
+        warm_up: The module with ``warm_up()`` (``pkg.warmup``); if it also has ``PARTS``
+            (functions that together do what ``warm_up`` does), these run in parallel
+            processes instead.
     """
 
     name: str
@@ -51,6 +53,12 @@ class KernelPackage:
         module, _, attribute = self.kernel_set.partition(":")
         return getattr(importlib.import_module(module), attribute)
 
+    def parts(self) -> list[str]:
+        """The functions that compile this set, as ``"module:function"`` references."""
+        parts = getattr(importlib.import_module(self.warm_up), "PARTS", None)
+        names = [f.__name__ for f in parts] if parts else ["warm_up"]
+        return [f"{self.warm_up}:{name}" for name in names]
+
 
 #: Every package with kernels, upstream first: the one list the compile, the cache check and
 #: the pruning of stale caches all read (a kernel set compiled but missing here would have its
@@ -59,9 +67,12 @@ KERNELS: tuple[KernelPackage, ...] = tuple(KernelPackage.of(p) for p in (
     "arm_model", "arm_ik", "arm_dynamics", "arm_impedance"))
 
 
-def _warm(module: str) -> float:
+def _warm(*references: str) -> float:
+    """Call the ``"module:function"`` warm-ups in this process; the seconds it took."""
     start = time.perf_counter()
-    importlib.import_module(module).warm_up()
+    for reference in references:
+        module, _, function = reference.partition(":")
+        getattr(importlib.import_module(module), function)()
     return time.perf_counter() - start
 
 
@@ -111,14 +122,27 @@ def upstream(entry: KernelPackage) -> list[KernelSet]:
     return list(found.values())
 
 
-def _next(pending: list[KernelPackage], done: set[str]) -> KernelPackage:
-    """The set to start on a free core: the first whose upstream sets are compiled (it loads
-    their machine code from the cache), else the first pending one (rather than leave the
-    core idle: it compiles the upstream kernels it calls itself, as they all did when every
-    set started at once)."""
-    for entry in pending:
-        if all(u.name in done for u in upstream(entry)):
-            return entry
+@dataclass(frozen=True)
+class _Task:
+    """One warm-up function of one kernel set, run in its own process."""
+
+    entry: KernelPackage
+    function: str
+
+    @property
+    def label(self) -> str:
+        parts = self.entry.parts()
+        return self.entry.name if len(parts) == 1 else f"{self.entry.name}:{self.function}"
+
+
+def _next(pending: list[_Task], done: set[str]) -> _Task:
+    """The task to start on a free core: the first whose set's upstream sets are compiled (it
+    loads their machine code from the cache), else the first pending one (rather than leave
+    the core idle: it compiles the upstream kernels it calls itself, as they all did when
+    every set started at once)."""
+    for task in pending:
+        if all(u.name in done for u in upstream(task.entry)):
+            return task
     return pending[0]
 
 
@@ -126,25 +150,38 @@ class CompileError(RuntimeError):
     """A warm-up failed: which package, and why."""
 
 
+def _result(future: Future, label: str) -> float:
+    try:
+        return future.result()
+    except Exception as exc:
+        raise CompileError(f"{label}: {type(exc).__name__}: {exc}") from exc
+
+
 def _compile(table: Sequence[KernelPackage], workers: int) -> dict[str, float]:
-    """Run the warm-ups in ``workers`` processes, each set as soon as a process is free
-    (:func:`_next`); seconds each."""
-    pending, done, times = list(table), set(), {}
+    """Run the warm-up tasks in ``workers`` processes, each as soon as a process is free
+    (:func:`_next`), then every set's whole ``warm_up`` once more in one process: it loads
+    what is cached and compiles what is not (a signature that two processes compiled at the
+    same time into one index can be lost: the last writer wins). Seconds per task."""
+    pending = [_Task(e, f.partition(":")[2]) for e in table for f in e.parts()]
+    left = {e.name: len(e.parts()) for e in table}
+    done: set[str] = set()
+    times: dict[str, float] = {}
     with ProcessPoolExecutor(max_workers=workers) as pool:
-        running: dict[Future, str] = {}
+        running: dict[Future, _Task] = {}
         while pending or running:
             while pending and len(running) < workers:
-                entry = _next(pending, done)
-                pending.remove(entry)
-                running[pool.submit(_warm, entry.warm_up)] = entry.name
+                task = _next(pending, done)
+                pending.remove(task)
+                running[pool.submit(_warm, f"{task.entry.warm_up}:{task.function}")] = task
             finished, _ = wait(running, return_when=FIRST_COMPLETED)
             for future in finished:
-                name = running.pop(future)
-                try:
-                    times[name] = future.result()
-                except Exception as exc:
-                    raise CompileError(f"{name}: {type(exc).__name__}: {exc}") from exc
-                done.add(name)
+                task = running.pop(future)
+                times[task.label] = _result(future, task.label)
+                left[task.entry.name] -= 1
+                if not left[task.entry.name]:
+                    done.add(task.entry.name)
+        check = pool.submit(_warm, *(f"{e.warm_up}:warm_up" for e in table))
+        times["check"] = _result(check, "check")
     return times
 
 
