@@ -69,7 +69,7 @@ def test_the_study_uses_the_recorded_instants_and_the_recorded_lever(study, run_
 
 def test_the_tables_agree_with_the_loop_recomputed_from_them(study, tmp_path):
     """bounce.csv's critical gearing and bounce mode are what the loop gives for its own
-    (k, r, m, b) columns (6 significant digits), the loop gain is G_crit |b/k|, and Mayo's
+    (k, r, m, b) columns, the loop gain is G_crit |b/k|, and Mayo's
     dynamics were used at the arm's static gain."""
     bounce_files.write_study(study, tmp_path)
     rows = list(csv.DictReader(open(tmp_path / "bounce.csv")))
@@ -186,7 +186,7 @@ def test_a_log_is_processed_for_each_tlam_level_and_co_contraction_stiffens(tmp_
     out = tmp_path / "study"
     assert run_study_cli(["study", "bounce", str(log), "-o", str(out), "--tlam", "0,1"]) == 0
     rows = list(csv.DictReader(open(out / "bounce.csv")))
-    assert [r["tlam_level"] for r in rows] == ["0", "1"]
+    assert [float(r["tlam_level"]) for r in rows] == [0.0, 1.0]
     k0, k1 = (float(r["k_lever_Nm_per_rad"]) for r in rows)
     assert k1 > 2 * k0
     assert len(list((out / "runs").iterdir())) == 3  # two runs and results.csv

@@ -77,12 +77,6 @@ def number(x: float) -> str:
     return repr(float(x))
 
 
-def digits17(x: float) -> str:
-    """17 significant digits (``%.17g``): parses back to the same float64, not the shortest.
-    Older outputs' format, kept while they are compared byte for byte."""
-    return format(float(x), ".17g")
-
-
 def cell(value, fmt: FloatFormat = number) -> str:
     """One CSV cell: a float (Python or numpy) by ``fmt``, a string as it is, None empty (as
     the csv module writes it), anything else by ``str``."""

@@ -13,7 +13,7 @@ import numpy as np
 from arm_rostools.atomic import write_bytes_atomic, write_text_atomic
 
 from ...logs import CollectiveTrace
-from ..results import digits17, figure, png, rows_text
+from ..results import figure, number, png, rows_text
 from ..thesis import BODY_TYPE_NAMES, MESOMORPH, THESIS_BODY_TYPE_DIFFERENCES
 from ..tlam.files import HAND_AXES
 from .compute import READING_A, READING_B, READINGS, BodyTypeStudy
@@ -52,7 +52,7 @@ def body_types_csv_text(studies: Sequence[BodyTypeStudy]) -> str:
                 row += list(np.diag(hand.stiffness[i])) + list(np.diag(hand.damping[i]))
                 rows.append([study.reading, tr.preset,
                              BODY_TYPE_NAMES.get(tr.preset, tr.preset)]
-                            + [digits17(x) for x in row])
+                            + [number(x) for x in row])
     return rows_text(body_types_columns(), rows, (what, *[s.source for s in studies[:1]]))
 
 
@@ -71,9 +71,9 @@ def postures_csv_text(study: BodyTypeStudy) -> str:
         for seat, q in (("seated", tr.posture_50), ("unseated", tr.posture_50_unseated)):
             scale, shift = (tr.seat_scale, tr.seat_shift) if seat == "seated" else \
                 (1.0, np.zeros(3))
-            angles = [""] * len(names) if q is None else [digits17(x) for x in np.degrees(q)]
+            angles = [""] * len(names) if q is None else [number(x) for x in np.degrees(q)]
             rows.append([tr.preset, BODY_TYPE_NAMES.get(tr.preset, tr.preset), seat,
-                         digits17(scale)] + [digits17(x) for x in shift] + angles)
+                         number(scale)] + [number(x) for x in shift] + angles)
     return rows_text(header, rows, (what,))
 
 

@@ -12,7 +12,7 @@ import numpy as np
 
 from arm_rostools.atomic import write_bytes_atomic, write_text_atomic
 
-from ..results import BOUNCE_CSV, bounce_csv, png, rows_text
+from ..results import BOUNCE_CSV, bounce_csv, number, png, rows_text
 from .compute import (
     FREQUENCIES,
     G0,
@@ -28,9 +28,10 @@ from .compute import (
 from .figures import critical_gearing_figure, feedthrough_figure, root_locus_figure
 
 
-def _num(x: float | None, fmt: str = ".6g") -> str:
-    """A number of the tables at 6 significant digits, None empty."""
-    return "" if x is None else format(x, fmt)
+def _num(x: float | None) -> str:
+    """A number of the tables (:func:`~arm_bringup.studies.results.number`), None empty (no
+    crossing found: stable)."""
+    return "" if x is None else number(x)
 
 
 INSTANT_COLUMNS = (
@@ -47,7 +48,7 @@ def instant_rows(run: RunBounce, study: Study) -> list[list[str]]:
     rows = []
     for i in run.instants:
         f = i.feedthrough
-        rows.append([run.path.name, run.preset, _num(run.tlam_level), _num(i.t, ".3f"),
+        rows.append([run.path.name, run.preset, _num(run.tlam_level), _num(i.t),
                      _num(f.stiffness), _num(f.damping), _num(f.inertia),
                      _num(f.acceleration_gain), _num(f.static_gain),
                      _num(math.degrees(f.static_gain) * G0),

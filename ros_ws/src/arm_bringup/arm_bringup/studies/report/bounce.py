@@ -11,8 +11,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ReportError
-from ..results import FigureEntry, bounce_csv, figure, read_rows, rendered
-from .plots import csv_text
+from ..results import FigureEntry, bounce_csv, columns_text, figure, read_rows, rendered
 from .run_data import RunData
 
 
@@ -80,7 +79,7 @@ def bounce_figure(run: RunData, rows: list[dict[str, str]]) -> FigureEntry:
     fig.suptitle("Collective bounce (arm study bounce)", fontsize=10)
     fig.tight_layout()
     png, size = rendered(fig)
-    text = csv_text(["t [s]", "static gain [deg/g]", "critical gearing [rad/rad]",
+    text = columns_text(["t [s]", "static gain [deg/g]", "critical gearing [rad/rad]",
                      "crossing frequency [Hz]", "bounce damping ratio [-]",
                      "Mayo critical gearing [rad/rad]", "Mayo bounce damping ratio [-]"],
                     [t, cols["static_gain_deg_per_g"], cols["critical_gearing"],

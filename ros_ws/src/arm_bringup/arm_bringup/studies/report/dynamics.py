@@ -10,8 +10,8 @@ from numpy.typing import NDArray
 
 from arm_pipeline import topics as T
 
-from ..results import FigureEntry, figure, rendered
-from .plots import csv_text, instant_marks, plotted, readable, series_grid
+from ..results import FigureEntry, columns_text, figure, rendered
+from .plots import instant_marks, plotted, readable, series_grid
 from .run_data import RunData
 
 #: Muscles shown per group in the activation figures (thesis Figs. 41-42: the most active).
@@ -52,7 +52,7 @@ def joint_torques_figure(run: RunData) -> FigureEntry:
     if extra is not None:
         cols += list(extra.T)
         header += [f"{n} reserve [N m]" for n in tq.names]
-    text = csv_text(header, cols)
+    text = columns_text(header, cols)
     reserve_note = ("Dashed red: the reserve actuators' torque, the part the muscles cannot "
                     "produce, drawn where it exceeds 1e-3 N m." if extra is not None else
                     "The bag has no reserve torques aligned with these samples.")
@@ -100,7 +100,7 @@ def activation_figure(run: RunData, group: str) -> FigureEntry | None:
     fig.legend(*ax.get_legend_handles_labels(), fontsize=8, loc="outside right upper")
     png, size = rendered(fig)
     names = [act.names[i] for i in top]
-    text = csv_text(["t [s]", *[f"{n} activation [-]" for n in names],
+    text = columns_text(["t [s]", *[f"{n} activation [-]" for n in names],
                      *[f"{n} force [N]" for n in names]],
                     [act.t, *act.activation[:, top].T, *act.force[:, top].T])
     return FigureEntry(
@@ -136,7 +136,7 @@ def muscles_mean_figure(run: RunData) -> FigureEntry:
     ax.grid(True, axis="y", alpha=0.3)
     fig.tight_layout()
     png, size = rendered(fig)
-    text = csv_text(["number", "muscle", "label", "group", "mean activation [-]",
+    text = columns_text(["number", "muscle", "label", "group", "mean activation [-]",
                      "peak activation [-]", "mean force [N]", "peak force [N]"],
                     [[int(i) for i in idx], list(act.names), labels, groups, mean, peak,
                      act.force.mean(axis=0), act.force.max(axis=0)])

@@ -11,8 +11,7 @@ from numpy.typing import NDArray
 
 from arm_pipeline import topics as T
 
-from ..results import FigureEntry, figure, rendered
-from .plots import csv_text
+from ..results import FigureEntry, columns_text, figure, rendered
 from .run_data import RunData
 
 
@@ -44,7 +43,7 @@ def lever_impedance_figure(run: RunData) -> FigureEntry:
                  fontsize=10)
     fig.tight_layout()
     png, size = rendered(fig)
-    text = csv_text(["t [s]", "k_lever [N m/rad]", "r_lever [N m s/rad]", "m_lever [kg m^2]",
+    text = columns_text(["t [s]", "k_lever [N m/rad]", "r_lever [N m s/rad]", "m_lever [kg m^2]",
                      "natural_frequency [rad/s]", "natural_frequency [Hz]",
                      "damping_ratio [-]"], [t, k, r, m, wn, wn / (2 * math.pi), zeta])
     return FigureEntry(
@@ -118,7 +117,7 @@ def eigenvalues_figure(run: RunData) -> FigureEntry:
     png, size = rendered(fig)
     kh, kc = _matrix_columns("K", imp.stiffness, K_UNITS)
     rh, rc = _matrix_columns("R", imp.damping, R_UNITS)
-    matrices = csv_text(["t [s]", *kh, *rh], [imp.t, *kc, *rc])
+    matrices = columns_text(["t [s]", *kh, *rh], [imp.t, *kc, *rc])
     return FigureEntry(
         "impedance_eigenvalues", "6x6 impedance: eigenvalues",
         f"Ascending eigenvalues λ1..λ6 of the symmetric parts of the hand's 6x6 stiffness K "
@@ -128,7 +127,7 @@ def eigenvalues_figure(run: RunData) -> FigureEntry:
         "eigenvalues are in SI of mixed units, as thesis eqs. 4.20-4.21 print them. "
         "impedance_matrices.csv: the 36 entries of K and of R at each instant, row = wrench "
         "component [Fx Fy Fz Mx My Mz], column = displacement [x y z rx ry rz].", png, size,
-        {"impedance_eigenvalues": csv_text(header, cols), "impedance_matrices": matrices})
+        {"impedance_eigenvalues": columns_text(header, cols), "impedance_matrices": matrices})
 
 
 #: The three projections of the ellipsoid: (axis indices, labels).
@@ -216,5 +215,5 @@ def ellipses_figure(run: RunData) -> FigureEntry | None:
         f"longer an axis, the stiffer the hand in that direction [N/m].{note} CSV: K_tt, the "
         "eigenvalues of its symmetric part [N/m] and the stiffest direction (unit vector, "
         "z component made non-negative).", png, size,
-        {"stiffness_ellipses": csv_text(header, cols)})
+        {"stiffness_ellipses": columns_text(header, cols)})
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..results import FigureEntry, rendered
-from .plots import csv_text, series_grid
+from ..results import FigureEntry, columns_text, rendered
+from .plots import series_grid
 from .run_data import RunData
 
 
@@ -17,7 +17,7 @@ def joint_angles_figure(run: RunData) -> FigureEntry:
                        "Joint angles of the IK (coordinates of docs/interfaces.md)", run,
                        "tab:blue")
     png, size = rendered(fig)
-    text = csv_text(["t [s]", *[f"{n} [rad]" for n in js.names]],
+    text = columns_text(["t [s]", *[f"{n} [rad]" for n in js.names]],
                     [js.t, *js.values.T])
     return FigureEntry(
         "joint_angles", "Joint angles",

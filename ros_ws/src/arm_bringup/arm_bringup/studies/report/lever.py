@@ -7,8 +7,8 @@ from numpy.typing import NDArray
 
 from arm_pipeline import topics as T
 
-from ..results import FigureEntry, figure, rendered
-from .plots import csv_text, plotted
+from ..results import FigureEntry, columns_text, figure, rendered
+from .plots import plotted
 from .run_data import RunData
 
 #: Lever convention of the logs (thesis 4.3.1): 50 % reference = 17.5 deg, travel 35 deg.
@@ -48,7 +48,7 @@ def lever_figure(run: RunData) -> FigureEntry:
         a.grid(True, alpha=0.3)
     fig.tight_layout()
     png, size = rendered(fig)
-    text = csv_text(["t [s]", "angle [rad]", "angle [deg]", "position [% of travel]",
+    text = columns_text(["t [s]", "angle [rad]", "angle [deg]", "position [% of travel]",
                      "rate [rad/s]", "acceleration [rad/s^2]"],
                     [lv.t, lv.angle, np.degrees(lv.angle), percent(lv.angle), lv.rate,
                      lv.acceleration])

@@ -13,7 +13,8 @@ writes into one folder (:func:`arm_bringup.studies.results.report_dir` by defaul
   once the page has loaded, so a headless browser's dumped DOM tells whether every figure
   loaded;
 - one PNG per figure and one CSV per figure with the figure's data (a header row with the
-  units in brackets; full precision, ``%.17g``, so the numbers read back are the bag's). Per-
+  units in brackets; floats as ``repr``, the shortest text that reads back as the bag's
+  number). Per-
   sample CSVs keep every sample; the plots draw every sample up to :data:`PLOT_POINTS` per
   line, and the min/max envelope of a longer trace (:func:`.plots.plotted`).
 

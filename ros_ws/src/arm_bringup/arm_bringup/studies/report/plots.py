@@ -1,5 +1,5 @@
 """What the run report's figures share: the plotted envelope of a long trace, the frozen
-instants marked, a grid of one panel per joint, and the report's CSV text.
+instants marked, a grid of one panel per joint.
 
 Every time history is drawn with :func:`plotted` (every sample up to :data:`PLOT_POINTS` per
 line, the min/max envelope of a longer trace); the CSVs keep every sample.
@@ -13,7 +13,7 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from ..results import columns_text, digits17, figure
+from ..results import figure
 from .run_data import RunData
 
 #: The most points one line of a time-history plot draws: a longer trace is drawn as the
@@ -41,13 +41,6 @@ def plotted(t: NDArray[np.float64], y: NDArray[np.float64]
 def readable(name: str) -> str:
     """A name with its underscores as spaces (axis labels and titles)."""
     return name.replace("_", " ")
-
-
-def csv_text(header: Sequence[str], columns: Sequence[Sequence]) -> str:
-    """CSV text of a figure's data: one header row (units in brackets), then one row per index
-    of the (equally long) ``columns``; floats at full precision (``%.17g``), strings as they
-    are."""
-    return columns_text(header, columns, digits17)
 
 
 def instant_marks(ax, run: RunData) -> None:

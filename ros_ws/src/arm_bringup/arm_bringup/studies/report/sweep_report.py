@@ -40,6 +40,7 @@ from ..results import (
     FigureEntry,
     Section,
     absent_html,
+    columns_text,
     figure,
     grid_table,
     page_start,
@@ -56,7 +57,6 @@ from ..thesis import (
     THESIS_TLAM_STIFFNESS_GAIN,
 )
 from .bounce import bounce_column, bounce_rows
-from .plots import csv_text
 
 FIGURE_KEYS = ("lever_runs", "body_types", "tlam_levels", "bounce_runs")
 
@@ -152,7 +152,7 @@ def _lever_runs_figure(runs: list[SweepRun]) -> FigureEntry:
                 col.append(v)
     return FigureEntry("lever_runs", "The lever's stiffness and damping of every run",
                        "At the frozen instants of each run (from its bag).", png, size,
-                       {"lever_runs": csv_text(["item", "t [s]", "k_lever [N m/rad]",
+                       {"lever_runs": columns_text(["item", "t [s]", "k_lever [N m/rad]",
                                                 "r_lever [N m s/rad]"], columns)})
 
 
@@ -197,7 +197,7 @@ def _body_types(runs: list[SweepRun]) -> tuple[FigureEntry, list[list[str]]] | N
                         "Time-mean lever stiffness and damping of each pilot over the "
                         "mesomorph's (collective_pilot) on the same log, cockpit and TLAM "
                         "level, beside the thesis' 4.3.5 figures (dashed, dotted).", png, size,
-                        {"body_types": csv_text(["item", "preset", "d_k_lever [-]",
+                        {"body_types": columns_text(["item", "preset", "d_k_lever [-]",
                                                  "d_r_lever [-]"], csv_cols)})
     return entry, [r[:5] for r in rows]
 
@@ -238,7 +238,7 @@ def _tlam_levels(runs: list[SweepRun]) -> tuple[FigureEntry, list[list[str]]] | 
                         "Time-mean lever stiffness and damping at each TLAM level over level "
                         "0 (the minimal activation), per log and preset, beside the thesis' "
                         "4.3.4 figures.", png, size,
-                        {"tlam_levels": csv_text(["item", "tlam_level [-]",
+                        {"tlam_levels": columns_text(["item", "tlam_level [-]",
                                                   "k_gain [-]", "r_gain [-]"], cols)})
     return entry, rows
 
@@ -290,7 +290,7 @@ def _bounce_runs(folder: Path, runs: list[SweepRun]
         f"The critical collective gearing at each frozen instant of every item that arm study "
         f"bounce analysed ({found[0][1][0].get('rotorcraft', '')}); solid the identified arm, "
         "dashed Mayo's mesomorph dynamics at its static gain.", png, size,
-        {"bounce_runs": csv_text(["item", "static gain [deg/g]", "critical gearing median",
+        {"bounce_runs": columns_text(["item", "static gain [deg/g]", "critical gearing median",
                                   "critical gearing lowest", "bounce damping ratio at nominal",
                                   "Mayo critical gearing median"], cols)})
     return entry, table

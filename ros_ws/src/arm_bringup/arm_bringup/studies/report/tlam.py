@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..results import FigureEntry, figure, rendered
-from .plots import csv_text, readable
+from ..results import FigureEntry, columns_text, figure, rendered
+from .plots import readable
 from .run_data import RunData
 
 
@@ -50,7 +50,7 @@ def tlam_figure(run: RunData) -> FigureEntry:
     fig.suptitle("Torque-less activation modes (as thesis Fig. 45, one level)", fontsize=10)
     fig.tight_layout()
     png, size = rendered(fig)
-    text = csv_text(["t [s]", "tlam_level [fraction of k_max]", "k_max [-]",
+    text = columns_text(["t [s]", "tlam_level [fraction of k_max]", "k_max [-]",
                      "saturating muscle", "tr K / tr K(a_min) [-]", "tr R / tr R(a_min) [-]"],
                     [t, level, kmax, sat, gk, gr])
     return FigureEntry(

@@ -14,7 +14,7 @@ import numpy as np
 
 from arm_rostools.atomic import write_bytes_atomic, write_text_atomic
 
-from ..results import digits17, figure, png, rows_text
+from ..results import figure, number, png, rows_text
 from ..thesis import THESIS_TLAM_DAMPING_GAIN, THESIS_TLAM_STIFFNESS_GAIN
 from .compute import TlamStudy, crossing, interpolate
 
@@ -57,7 +57,7 @@ def tlam_sweep_csv_text(study: TlamStudy) -> str:
                lever.damping[i], lever.inertia[i], lever.natural_frequency[i] / (2 * math.pi),
                lever.damping_ratio[i], s.lever_stiffness_gain[i], s.lever_damping_gain[i]]
         row += list(hand.stiffness[i].ravel()) + list(hand.damping[i].ravel())
-        rows.append([row[0]] + [digits17(x) for x in row[1:]])
+        rows.append([row[0]] + [number(x) for x in row[1:]])
     return rows_text(tlam_sweep_columns(), rows, (what, study.source))
 
 
@@ -72,9 +72,9 @@ def tlam_modes_csv_text(study: TlamStudy) -> str:
             "many); direction = V b, the smallest with V b >= 1")
     header = (["index", "muscle", "activation_min", "direction", "activation_at_kmax",
                "multiplier"] + [f"mode_{j + 1}" for j in range(modes.shape[1])])
-    rows = [[m + 1, name, digits17(s.minimal_activation[m]), digits17(s.combination.direction[m]),
-             digits17(s.activations[-1, m]), digits17(s.combination.multipliers[m])]
-            + [digits17(x) for x in modes[m]] for m, name in enumerate(study.muscle_names)]
+    rows = [[m + 1, name, number(s.minimal_activation[m]), number(s.combination.direction[m]),
+             number(s.activations[-1, m]), number(s.combination.multipliers[m])]
+            + [number(x) for x in modes[m]] for m, name in enumerate(study.muscle_names)]
     return rows_text(header, rows, (what, study.source))
 
 
