@@ -268,7 +268,8 @@ def test_csv_round_trip(studies, tmp_path):
 
 def test_cli_writes_csvs_pngs_and_prints_the_table(tmp_path, capsys):
     out = tmp_path / "mm"
-    assert run_study_cli(["study", "max-moments", "--preset", "thesis_reference", "-o", str(out)]) == 0
+    assert run_study_cli(["study", "max-moments", "--preset", "thesis_reference",
+                          "-o", str(out)]) == 0
     pngs = sorted(out.glob("*.png"))
     assert [p.stem for p in pngs] == sorted(SWEEPS)
     for p in pngs:
