@@ -189,7 +189,7 @@ def test_the_cli_rule_catches_a_node_that_parses_arguments(tmp_path, monkeypatch
 # --------------------------------------------------------------------------- a light parser
 
 #: What building the ``arm`` parser must not import: a verb imports them when it runs.
-HEAVY_MODULES = ("rclpy", "matplotlib", "mcap")
+HEAVY_MODULES = ("rclpy", "matplotlib", "mcap", "numba", "scipy", "numpy")
 
 
 #: Run in a fresh interpreter: build the whole ``arm`` parser and format its help (what ``arm

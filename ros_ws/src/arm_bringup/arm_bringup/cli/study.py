@@ -26,8 +26,6 @@ import argparse
 import math
 from pathlib import Path
 
-from arm_model import ArmModel
-
 from .argtypes import checked, finite_float, fractions, names, positive_float, positive_int
 
 #: The default log of the impedance studies (relative to the checkout, as ``arm run``'s).
@@ -147,6 +145,7 @@ _cycles = checked(int, lambda v: v >= 2, "need at least 2 cycles (the first is d
 
 def cmd_max_moments(args: argparse.Namespace) -> int:
     from arm_dynamics.max_moments import run_study
+    from arm_model import ArmModel
 
     from ..studies.max_moments.files import format_summary, plot_study, write_results
 
@@ -165,6 +164,7 @@ def cmd_stepper(args: argparse.Namespace) -> int:
     from arm_dynamics import stepper
     from arm_ik.cockpit import load_cockpit
     from arm_ik.tracker import LeverIK
+    from arm_model import ArmModel
 
     from ..errors import ParameterError
     from ..studies.stepper import files
@@ -187,6 +187,8 @@ def cmd_stepper(args: argparse.Namespace) -> int:
 
 
 def cmd_tlam(args: argparse.Namespace) -> int:
+    from arm_model import ArmModel
+
     from ..studies.tlam import compute, files
     from ..studies.trace import describe_source, load_trace
 
