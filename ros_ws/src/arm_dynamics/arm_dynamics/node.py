@@ -18,9 +18,9 @@ from arm_pipeline.node import run_stage_node
 from .stage import DynamicsStage
 
 
-def main(args: list[str] | None = None) -> int:
-    return run_stage_node(DynamicsStage, args, config_errors=DynamicsStage.errors)
+def main(args: list[str] | None = None, exit_process: bool = False) -> int:
+    return run_stage_node(DynamicsStage, args, config_errors=DynamicsStage.errors, exit_process=exit_process)
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(main(exit_process=True))

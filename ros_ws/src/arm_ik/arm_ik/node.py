@@ -16,9 +16,9 @@ from arm_pipeline.node import run_stage_node
 from .stage import IKStage
 
 
-def main(args: list[str] | None = None) -> int:
-    return run_stage_node(IKStage, args, config_errors=IKStage.errors)
+def main(args: list[str] | None = None, exit_process: bool = False) -> int:
+    return run_stage_node(IKStage, args, config_errors=IKStage.errors, exit_process=exit_process)
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(main(exit_process=True))

@@ -19,9 +19,9 @@ from arm_pipeline.node import run_stage_node
 from .stage import ImpedanceStage
 
 
-def main(args: list[str] | None = None) -> int:
-    return run_stage_node(ImpedanceStage, args, config_errors=ImpedanceStage.errors)
+def main(args: list[str] | None = None, exit_process: bool = False) -> int:
+    return run_stage_node(ImpedanceStage, args, config_errors=ImpedanceStage.errors, exit_process=exit_process)
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(main(exit_process=True))

@@ -23,6 +23,7 @@
 from __future__ import annotations
 
 import dataclasses
+import os
 import sys
 import time
 from collections import deque
@@ -191,11 +192,19 @@ class StageNode(Node):
 
 
 def run_stage_node(stage_type: type[SampleStage], args: list[str] | None = None,
-                   config_errors: tuple[type[BaseException], ...] = ()) -> int:
+                   config_errors: tuple[type[BaseException], ...] = (),
+                   exit_process: bool = False) -> int:
     """``main`` of a stage's node: init, spin until a sample fails or shutdown, clean up.
 
     ``config_errors``: exception types (besides PipelineError) the stage's construction raises
     for bad parameters; they end as one line ``<name>: error: ...`` and exit code 2.
+    ``exit_process``: the process is this node's own (``python -m arm_<stage>.node``, what the
+    launcher runs): once every output is acknowledged and the summary printed, end the process
+    with the status at once, without the executor, node and rclpy teardown. That teardown
+    holds nothing of the run, and under load it was seen to hang in the middleware past the
+    launcher's SIGINT and SIGTERM until SIGKILL, which failed a complete run (as the
+    recorder's did: docs/decisions.md, "The recorder process ends without the middleware's
+    teardown").
     """
     import rclpy
     from rclpy.exceptions import ParameterException
@@ -222,6 +231,9 @@ def run_stage_node(stage_type: type[SampleStage], args: list[str] | None = None,
         if node is not None:
             node.wait_for_acknowledgements()
             print(f"{stage_type.name}: {node.summary()}", flush=True)
+            if exit_process:
+                sys.stderr.flush()
+                os._exit(status)
             if executor is not None:
                 executor.remove_node(node)
                 executor.shutdown(timeout_sec=1.0)
@@ -230,7 +242,7 @@ def run_stage_node(stage_type: type[SampleStage], args: list[str] | None = None,
     return status
 
 
-def main(argv: list[str] | None = None) -> int:
+def main(argv: list[str] | None = None, exit_process: bool = False) -> int:
     """``python -m arm_pipeline.node pkg.module:StageClass [--ros-args ...]``: any stage as a
     node, without a node module of its own (a stage under test, a plug-in)."""
     argv = list(sys.argv[1:] if argv is None else argv)
@@ -243,8 +255,8 @@ def main(argv: list[str] | None = None) -> int:
     except (ImportError, AttributeError, ValueError) as exc:
         print(f"arm_pipeline.node: error: cannot load stage '{argv[0]}': {exc}", file=sys.stderr)
         return EXIT_BAD_PARAMETERS
-    return run_stage_node(stage_type, [sys.argv[0], *argv[1:]])
+    return run_stage_node(stage_type, [sys.argv[0], *argv[1:]], exit_process=exit_process)
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(main(exit_process=True))
