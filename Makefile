@@ -50,9 +50,10 @@ test: $(KERNELS)
 lint: $(STAMP)
 	$(BIN)/ruff check ros_ws tests bench
 
-# the tier to run while you work: no ROS processes, no full-trace runs
+# the tier to run while you work: no ROS processes, no full-trace runs, no arm subprocesses
+# or end-to-end studies (markers in pytest.ini)
 test-fast: $(KERNELS)
-	$(BIN)/python -m pytest -m "not ros and not slow"
+	$(BIN)/python -m pytest -m "not ros and not slow and not integration"
 
 bench: $(KERNELS)
 	$(BIN)/python bench/bench_model.py
@@ -62,6 +63,7 @@ bench: $(KERNELS)
 	$(BIN)/python bench/bench_pipeline.py --seconds 20
 	$(BIN)/python bench/bench_recorder.py
 	$(BIN)/python bench/bench_player.py
+	$(BIN)/python bench/bench_sweep.py
 	$(BIN)/python bench/bench_live.py --seconds 20 --rate 1 8 --real
 
 clean:

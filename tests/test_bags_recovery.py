@@ -57,6 +57,7 @@ def numbers(datas) -> list[int]:
     return [deserialize_message(d, JointState).header.stamp.sec for d in datas]
 
 
+@pytest.mark.integration
 def test_kill_9_writer_then_reindex(tmp_path):
     bag_dir = tmp_path / "killed"
     proc = subprocess.Popen([sys.executable, "-c", WRITER, str(bag_dir)],

@@ -187,6 +187,7 @@ def test_cli_info_and_verify_exit_0(bag):
     assert "  note: " in ver.stdout and "problem" not in ver.stdout
 
 
+@pytest.mark.integration
 def test_cli_verify_fails_on_the_inconsistent_bag():
     result = _arm("bag", "verify", REWRITER_A)
     assert result.returncode == 2

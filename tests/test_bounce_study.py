@@ -25,6 +25,9 @@ from arm_pipeline.codecs import impedance as impedance_codec
 from arm_rostools.bags import BagReader, BagWriter
 
 
+# every test here runs the pipeline on a log first, or an arm command
+pytestmark = pytest.mark.integration
+
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory):
     """A run of the first 8 s of the sample (instants at 2.5 and 7.5 s), arm process."""

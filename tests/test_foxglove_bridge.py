@@ -91,6 +91,7 @@ def _taken_port() -> socket.socket:
     [str(ARM), "foxglove"],
     [sys.executable, "-m", "arm_rostools.foxglove", f"{JS}:{JS_TYPE}"],
 ])
+@pytest.mark.integration
 def test_port_in_use_is_a_one_line_error_exit_2(command):
     with _taken_port() as sock, DomainLease() as lease:
         port = sock.getsockname()[1]

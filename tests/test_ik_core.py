@@ -89,6 +89,7 @@ def test_track_stops_at_a_lever_jump_with_the_samples_before_it_kept():
     assert ik.last.t == t[11]
 
 
+@pytest.mark.integration
 def test_full_shipped_sample_equals_todays_trajectory():
     """All 60,001 samples of the shipped log through the compiled tracker; compared with the
     recorded trajectory at every 50th sample (and the last)."""

@@ -565,6 +565,7 @@ def test_python_m_launch_exit_codes_of_a_failing_node_and_a_bad_graph(tmp_path):
     assert res.stderr.startswith("usage: python -m arm_rostools.launch --run-node KIND TARGET")
 
 
+@pytest.mark.integration
 def test_fail_fast_kills_the_other_nodes_and_interrupts_the_stop_last_ones(tmp_path):
     """Graph.start(fail_fast=True): when a node dies, the others are killed at once (no
     SIGINT grace), while a stop_last node still gets SIGINT and exits by itself."""

@@ -400,6 +400,7 @@ def test_cli_bad_columns_exit_2_in_one_line(tmp_path, capsys, options, message):
     assert not out.exists()
 
 
+@pytest.mark.integration
 def test_cli_bad_mat_exits_2_without_traceback(tmp_path):
     v = _vars()
     v["collective_percent"][2] = np.inf
@@ -413,6 +414,7 @@ def test_cli_bad_mat_exits_2_without_traceback(tmp_path):
     assert not out.exists() and not (tmp_path / "bag.partial").exists()
 
 
+@pytest.mark.integration
 def test_cli_process_with_columns_equals_the_standard_csv(tmp_path, capsys):
     """arm process --column: every stage's messages as for the standard CSV (0.5 s log)."""
     from arm_rostools.bags import BagReader

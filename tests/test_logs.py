@@ -513,6 +513,7 @@ def test_wrong_message_shape_is_rejected():
         cm.decode(b"\x00\x01")
 
 
+@pytest.mark.integration
 def test_import_bytes_are_reproducible_across_processes():
     """Same log -> same message bytes, in another process too (no uninitialised padding)."""
     import hashlib

@@ -266,6 +266,7 @@ def test_csv_round_trip(studies, tmp_path):
     assert not list((tmp_path / "out").glob(".*.tmp"))  # no temporary files left behind
 
 
+@pytest.mark.integration
 def test_cli_writes_csvs_pngs_and_prints_the_table(tmp_path, capsys):
     out = tmp_path / "mm"
     assert run_study_cli(["study", "max-moments", "--preset", "thesis_reference",

@@ -235,6 +235,7 @@ def _arm_cli(*args):
     (("L0_mm: 159, F0_N: 1142.6", "L0_mm: abc, F0_N: 1142.6"), "'muscles[2].L0_mm': expected a number"),
     (("L0_mm: 159, F0_N: 1142.6", "F0_N: 1142.6"), "'muscles[2].L0_mm': missing"),
 ])
+@pytest.mark.integration
 def test_cli_bad_model_yaml_is_one_line_exit_2(tmp_path, edit, needle):
     from arm_model.data import data_path
 
@@ -254,6 +255,7 @@ def test_cli_bad_model_yaml_is_one_line_exit_2(tmp_path, edit, needle):
     (["model", "info", "--side", "middle"], "unknown side 'middle'"),
     (["urdf", "--preset", "giant"], "unknown preset 'giant'"),
 ])
+@pytest.mark.integration
 def test_cli_unknown_preset_or_side_is_one_line_exit_2(args, needle):
     r = _arm_cli(*args)
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and needle in r.stderr

@@ -50,6 +50,7 @@ def short_run(tmp_path_factory):
     return log, summary
 
 
+@pytest.mark.integration
 def test_process_writes_every_topic_and_verifies(short_run):
     log, summary = short_run
     bag = BagReader(summary.output)
@@ -64,6 +65,7 @@ def test_process_writes_every_topic_and_verifies(short_run):
     _decodes_in_rosbags(summary.output)
 
 
+@pytest.mark.integration
 def test_batch_joint_kinematics_hold_the_grip(short_run):
     """Decode the bag and check the hand against the lever, independently of the stage."""
     from arm_model import ArmModel
@@ -92,6 +94,7 @@ def test_batch_joint_kinematics_hold_the_grip(short_run):
     assert checked > 40
 
 
+@pytest.mark.integration
 def test_existing_output_is_refused(short_run):
     log, summary = short_run
     r = _arm("process", str(log), "-o", str(summary.output))
@@ -100,6 +103,7 @@ def test_existing_output_is_refused(short_run):
     assert "Traceback" not in r.stderr
 
 
+@pytest.mark.integration
 def test_unreachable_grip_fails_cleanly_and_keeps_the_partial_output(tmp_path):
     far = unreachable_cockpit(tmp_path)
     log = short_log(tmp_path, 20)
@@ -141,6 +145,7 @@ def test_shipped_sample_residuals_and_rates():
     assert err_qdd <= 3 * h * qddd, err_qdd
 
 
+@pytest.mark.integration
 def test_missing_input_is_a_one_line_error(tmp_path):
     r = _arm("process", str(tmp_path / "nope.csv"), "-o", str(tmp_path / "o"))
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and "nope.csv" in r.stderr

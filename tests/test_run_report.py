@@ -28,6 +28,9 @@ from arm_pipeline import topics as T
 from arm_pipeline.codecs import collective, dynamics, impedance
 from arm_rostools.bags import BagReader, BagWriter, verify
 
+# every test here runs the pipeline on a log first, or an arm command
+pytestmark = pytest.mark.integration
+
 CHROMIUM = Path("/usr/bin/chromium")
 #: 3 s of the sample (100 Hz rows): 3001 samples at 1 kHz
 ROWS = 301

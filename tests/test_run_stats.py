@@ -26,6 +26,7 @@ def batch_bag(tmp_path_factory):
     return process(short_log(tmp, 800), tmp / "bag").output  # 8 s: instants at 2.5 and 7.5 s
 
 
+@pytest.mark.integration
 def test_key_results_equal_a_direct_decode_of_the_bag(batch_bag):
     stats = analyse(batch_bag)
     assert stats.latencies == []  # a batch bag: every publish time is its sample time
@@ -47,6 +48,7 @@ def test_key_results_equal_a_direct_decode_of_the_bag(batch_bag):
     assert "9." in r.lines()[0] and "brachialis" in r.lines()[1]
 
 
+@pytest.mark.integration
 def test_latencies_are_output_minus_input_publish_times(batch_bag, tmp_path):
     """A bag rewritten with publish times shifted per topic (as a live recording has them):
     each stage's latency is exactly the shift of its first stamped output against its latest

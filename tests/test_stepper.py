@@ -312,6 +312,7 @@ def test_csv_round_trip(study, tmp_path):
 # ----------------------------------------------------------------------------- the CLI
 
 
+@pytest.mark.integration
 def test_cli_prints_the_table_and_writes_csv_and_png(tmp_path, capsys, study):
     _, r = study
     out = tmp_path / "stepper"

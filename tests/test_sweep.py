@@ -67,6 +67,7 @@ def test_a_sweep_file_replaces_the_axes_and_bad_ones_are_refused(tmp_path):
             sweep.load_spec(f, sweep.SweepSpec())
 
 
+@pytest.mark.integration
 def test_a_corrupt_item_fails_alone_named_and_the_others_equal_the_single_run(tmp_path):
     log = short_log(tmp_path, 300)
     single = process(log, tmp_path / "single").output
@@ -134,25 +135,14 @@ def test_a_local_dask_cluster_gives_the_local_workers_bags(tmp_path, dask_cluste
     assert len(local["/inceptor/collective"]) == 2991
 
 
+@pytest.mark.integration
 def test_an_unreachable_scheduler_is_one_line(tmp_path):
     with pytest.raises(sweep.SweepError, match="cannot connect to the Dask scheduler"):
         sweep.run_sweep(sweep.items([short_log(tmp_path, 100)], sweep.SweepSpec()),
                         tmp_path / "out", cluster="tcp://127.0.0.1:9", connect_timeout_s=2.0)
 
 
-@pytest.mark.slow
-def test_eight_copies_of_the_sample_on_two_workers_and_on_dask_are_identical(tmp_path,
-                                                                            dask_cluster):
-    """Issue 11: 8 copies of the whole shipped sample with --jobs 2 and on a local Dask
-    cluster: identical results per copy, the corrupt input failing alone."""
-    (tmp_path / "local").mkdir()
-    (tmp_path / "dask").mkdir()
-    local = _eight_copies_and_a_corrupt_one(tmp_path / "local", SAMPLE, jobs=2)
-    dask = _eight_copies_and_a_corrupt_one(tmp_path / "dask", SAMPLE, cluster=dask_cluster)
-    assert dask == local
-    assert len(local["/inceptor/collective"]) == 60001 and len(local[IMPEDANCE[0]]) == 12
-
-
+@pytest.mark.integration
 def test_the_sweep_report_compares_body_types_and_tlam_levels_from_the_bags(tmp_path):
     import re
 
@@ -190,6 +180,7 @@ def test_the_sweep_report_compares_body_types_and_tlam_levels_from_the_bags(tmp_
     assert gain > 2.0
 
 
+@pytest.mark.integration
 def test_a_sweep_of_one_axis_reports_what_it_cannot_compare(tmp_path):
     from arm_bringup.studies.report.sweep_report import write_sweep_report
 
