@@ -24,13 +24,13 @@ import argparse
 import sys
 
 import numpy as np
+from lever_trace import dynamics_stage, ik_trajectory, lever_trace
+from lever_trace import timed as _timed
 from scipy.optimize import minimize
 
 from arm_dynamics.kernels import split as _k
 from arm_dynamics.optimisation import StaticOptimisation
 from arm_pipeline.codecs.kinematics import JointKinematics, encode
-
-from lever_trace import dynamics_stage, ik_trajectory, lever_trace, timed as _timed
 
 
 def _slsqp(b, d, w, start):

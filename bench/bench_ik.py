@@ -23,10 +23,11 @@ import sys
 import tempfile
 from pathlib import Path
 
+from lever_trace import ROOT, SAMPLE, lever_trace
+from lever_trace import timed as _timed
+
 from arm_ik.stage import NOMINAL_GUESS, IKStage
 from arm_ik.tracker import LeverIK
-
-from lever_trace import ROOT, SAMPLE, lever_trace, timed as _timed
 
 sys.path.insert(0, str(ROOT / "tests"))
 from oracle import oracle_model  # noqa: E402  (the numpy reference)

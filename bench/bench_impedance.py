@@ -26,14 +26,13 @@ from __future__ import annotations
 import argparse
 
 import numpy as np
+from lever_trace import dynamics_stage, ik_trajectory, lever_trace, pipeline_stage
+from lever_trace import timed as _timed
 
 from arm_dynamics.optimisation import StaticOptimisation
 from arm_impedance.linearisation import linearise
 from arm_impedance.tlam import sweep
 from arm_pipeline import topics
-
-from lever_trace import dynamics_stage, ik_trajectory, lever_trace, pipeline_stage, \
-    timed as _timed
 
 
 def _reference(model, q, qd, a, g):

@@ -26,12 +26,11 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+from lever_trace import SAMPLE, ik_trajectory, lever_trace, pipeline_stage, timed
 
 from arm_bringup.batch import BatchPipeline, process
 from arm_bringup.inputs import read_collective
 from arm_bringup.stages import settings
-
-from lever_trace import SAMPLE, ik_trajectory, lever_trace, pipeline_stage, timed
 
 
 def short_log(folder: Path, seconds: float) -> Path:

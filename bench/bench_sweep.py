@@ -23,10 +23,10 @@ import tempfile
 import time
 from pathlib import Path
 
+from lever_trace import SAMPLE
+
 from arm_bringup import sweep
 from arm_rostools.bags import BagReader
-
-from lever_trace import SAMPLE
 
 TOPICS = ["/inceptor/collective", "/arm/joint_kinematics", "/arm/joint_torques",
           "/arm/muscle_activations", "/arm/impedance/lever", "/arm/impedance/stiffness",

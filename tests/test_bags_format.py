@@ -16,11 +16,22 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from arm_rostools.cli import bag as cli_bag
-from arm_rostools.bags import (BagCorruptError, BagError, BagExistsError, BagMissingError,
-                              BagReader, BagTruncatedError, BagWriter, UnknownTopicError,
-                              make_profile, dump_profiles, reindex, verify)
+from arm_rostools.bags import (
+    BagCorruptError,
+    BagError,
+    BagExistsError,
+    BagMissingError,
+    BagReader,
+    BagTruncatedError,
+    BagWriter,
+    UnknownTopicError,
+    dump_profiles,
+    make_profile,
+    reindex,
+    verify,
+)
 from arm_rostools.bags.mcap_io import MAGIC
+from arm_rostools.cli import bag as cli_bag
 
 SHARE = Path(sys.prefix) / "share"
 T0 = 1_700_000_000_000_000_000
@@ -159,7 +170,7 @@ def test_rosbags_reads_directory_and_bare_mcap(small_bag, target):
 
 def test_rosbags_deserializes_with_bag_schemas(small_bag):
     from rosbags.rosbag2 import Reader
-    from rosbags.typesys import Stores, get_typestore, get_types_from_msg
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
     path, _ = small_bag
     store = get_typestore(Stores.EMPTY)

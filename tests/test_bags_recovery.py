@@ -109,8 +109,9 @@ def test_kill_9_writer_then_reindex(tmp_path):
 
 def test_cut_inside_a_chunk_salvages_complete_messages(tmp_path):
     """A file cut in the middle of an (uncompressed) chunk keeps that chunk's whole messages."""
-    from arm_rostools.bags import BagWriter
     from rclpy.serialization import serialize_message
+
+    from arm_rostools.bags import BagWriter
 
     src = tmp_path / "src"
     with BagWriter(src, chunk_size=1 << 20) as bag:  # one big chunk

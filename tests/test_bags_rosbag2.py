@@ -20,14 +20,15 @@ import time
 from pathlib import Path
 
 import pytest
+from conftest import ros_node
 
-from arm_rostools.bags import BagReader, metadata as meta_mod, qos as qos_mod, verify, yamlfmt
+from arm_rostools.bags import BagReader, verify, yamlfmt
+from arm_rostools.bags import metadata as meta_mod
+from arm_rostools.bags import qos as qos_mod
 from arm_rostools.bags.errors import BagCorruptError, BagDecodeError
 from arm_rostools.bags.schema import SEPARATOR, message_definition
 from arm_rostools.msgtypes import is_installed
 from arm_rostools.ros_env import DomainLease, ros_environment
-
-from conftest import ros_node
 
 DATA = Path(__file__).resolve().parent / "data" / "rosbag2"
 TALKER = DATA / "humble" / "talker"
@@ -390,8 +391,8 @@ def _iron_bag(root: Path) -> Path:
     msg/Name_Event.msg, finds none and SequentialWriter::create_topic stores
     empty_message_definition_for (encoding "" and no data)."""
     from rclpy.serialization import serialize_message
-    from std_srvs.srv import SetBool, SetBool_Event
     from service_msgs.msg import ServiceEventInfo
+    from std_srvs.srv import SetBool, SetBool_Event
     bag = root / "iron"
     bag.mkdir()
     hash_ = "RIHS01_" + "ab" * 32
@@ -452,8 +453,8 @@ def test_jazzy_service_event_schema_in_srv_form(tmp_path):
     separator and 'SRV: pkg/srv/Name' (jazzy local_message_definition_source.cpp
     get_full_text, service branch); metadata v9 with QoS lists, channels with v9 QoS text."""
     from rclpy.serialization import serialize_message
-    from std_srvs.srv import SetBool, SetBool_Event
     from service_msgs.msg import ServiceEventInfo
+    from std_srvs.srv import SetBool, SetBool_Event
     srv = (Path(sys.prefix) / "share" / "std_srvs" / "srv" / "SetBool.srv").read_text()
     schema = f"{SEPARATOR}\nSRV: std_srvs/srv/SetBool\n{srv}"
     profile = qos_mod.make_profile(depth=1000)
@@ -549,8 +550,8 @@ def _ros(domain_id: int, monkeypatch, name="rosbag2_replay_test"):
 
 @pytest.mark.ros
 def test_arm_play_replays_the_v4_talker_bag(monkeypatch):
-    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
     from rcl_interfaces.msg import Log
+    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
     from std_msgs.msg import String
     bag = BagReader(TALKER)
     expected = {t: [m.data for m in bag.messages([t])] for t in ("/topic", "/rosout")}

@@ -24,7 +24,6 @@ from arm_pipeline import topics as T
 from arm_pipeline.codecs import impedance as impedance_codec
 from arm_rostools.bags import BagReader, BagWriter
 
-
 # every test here runs the pipeline on a log first, or an arm command
 pytestmark = pytest.mark.integration
 

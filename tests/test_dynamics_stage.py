@@ -3,8 +3,9 @@ path run it; its outputs decoded against the ROS-free core, and its bad-input co
 
 import numpy as np
 import pytest
-from rclpy.serialization import deserialize_message
+from conftest import IK_REFERENCE
 from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from visualization_msgs.msg import MarkerArray
 
@@ -16,8 +17,6 @@ from arm_pipeline.codecs.kinematics import JointKinematics, encode
 from arm_pipeline.diagnostics import read_status
 from arm_pipeline.errors import MessageContractError, SampleTimeError, StageConfigError
 from arm_pipeline.markers import colours
-
-from conftest import IK_REFERENCE
 
 
 @pytest.fixture(scope="module")

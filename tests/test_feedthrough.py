@@ -13,8 +13,7 @@ import pytest
 from scipy.linalg import null_space
 
 from arm_impedance.errors import ImpedanceInputError
-from arm_impedance.feedthrough import (Feedthrough, acceleration_load, feedthrough,
-                                       static_deflection)
+from arm_impedance.feedthrough import Feedthrough, acceleration_load, feedthrough, static_deflection
 from arm_impedance.linearisation import hand_matrix, linearise
 from arm_model import ArmModel
 

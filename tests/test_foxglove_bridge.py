@@ -18,13 +18,12 @@ import time
 from pathlib import Path
 
 import pytest
+from conftest import ros_node
 
 from arm_rostools.bags.schema import message_definition
 from arm_rostools.foxglove import BridgeError, TopicSpec, node_launch, parse_topic_spec
 from arm_rostools.launch import Graph, NodeSpec
 from arm_rostools.ros_env import DomainLease, ros_environment
-
-from conftest import ros_node
 
 ARM = Path(sys.executable).parent / "arm"
 #: The SDK (0.30) speaks the Foxglove WebSocket protocol v1 under its new subprotocol name; it
@@ -155,7 +154,7 @@ class FoxgloveClient:
         self.closed = False
 
     @classmethod
-    async def connect(cls, port: int) -> "FoxgloveClient":
+    async def connect(cls, port: int) -> FoxgloveClient:
         from tornado.websocket import websocket_connect
 
         conn = await asyncio.wait_for(websocket_connect(f"ws://127.0.0.1:{port}",
@@ -167,7 +166,7 @@ class FoxgloveClient:
         """Read one message (up to ``timeout`` s); False when none came."""
         try:
             msg = await asyncio.wait_for(self.conn.read_message(), timeout)
-        except asyncio.TimeoutError:
+        except TimeoutError:
             return False
         if msg is None:
             self.closed = True

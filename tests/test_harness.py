@@ -14,8 +14,14 @@ import pytest
 from sensor_msgs.msg import JointState
 
 from arm_rostools.launch import Graph, NodeSpec
-from arm_rostools.testing import (GraphFailed, HarnessError, Topic, WaitTimeout, graph_fixture,
-                                 launch_graph)
+from arm_rostools.testing import (
+    GraphFailed,
+    HarnessError,
+    Topic,
+    WaitTimeout,
+    graph_fixture,
+    launch_graph,
+)
 
 HELPERS = Path(__file__).parent / "ros_helpers"
 JS = "/test/joint_states"

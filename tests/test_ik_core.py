@@ -13,15 +13,14 @@ to ~1e-8 rad/s^2 on accelerations of order 1 rad/s^2.
 
 import numpy as np
 import pytest
+from conftest import IK_REFERENCE, SAMPLE
+from oracle import oracle_model
+from oracle.tracker import LeverIK as OracleLeverIK
 
 from arm_ik.cockpit import load_cockpit
 from arm_ik.stage import NOMINAL_GUESS
 from arm_ik.tracker import LeverIK
 from arm_model import ArmModel
-from oracle import oracle_model
-from oracle.tracker import LeverIK as OracleLeverIK
-
-from conftest import IK_REFERENCE, SAMPLE
 
 
 def _sine(n, h=1e-3, amp_deg=2.0, hz=0.5, start=0.0, cockpit_name="collective"):

@@ -10,7 +10,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from arm_impedance.errors import ImpedanceInputError, SingularLinearisationError
-from arm_impedance.linearisation import (HandImpedance, hand_matrix, linearise, transport)
+from arm_impedance.linearisation import HandImpedance, hand_matrix, linearise, transport
 from arm_model import ArmModel, muscle_law
 from arm_model.model import MIRROR, MIRROR6
 

@@ -5,11 +5,11 @@ ones."""
 
 import numpy as np
 import pytest
+from oracle import muscle_law as oracle_ml
+from oracle import oracle_model
 
 from arm_model import ArmModel, preset_names
 from arm_model import muscle_law as ml
-from oracle import muscle_law as oracle_ml
-from oracle import oracle_model
 
 TOL = 1e-12
 CASES = [(p, s) for p in ("thesis_reference", "collective_pilot", "ectomorph", "endomorph")

@@ -17,8 +17,14 @@ import pytest
 import yaml
 
 from arm_rostools.errors import GraphError, RosToolsError
-from arm_rostools.launch import (EXIT_INTERRUPTED, EXIT_NODE_FAILED, Graph, NodeSpec,
-                                 default_sink, launch)
+from arm_rostools.launch import (
+    EXIT_INTERRUPTED,
+    EXIT_NODE_FAILED,
+    Graph,
+    NodeSpec,
+    default_sink,
+    launch,
+)
 from arm_rostools.ros_env import DomainLease
 
 HELPERS = Path(__file__).parent / "ros_helpers"

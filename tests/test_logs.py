@@ -10,12 +10,18 @@ import pytest
 from scipy import signal
 
 from arm_bringup import logs
-from arm_rostools.cdr import CdrLayoutError, canonical
 from arm_bringup.errors import ArmBringupError, LogFormatError, ParameterError
-from arm_bringup.logs import (CausalCollectiveFilter, CausalLowPass, butterworth_gain,
-                              butterworth_sos, import_log, preprocess,
-                              resample_uniform)
+from arm_bringup.logs import (
+    CausalCollectiveFilter,
+    CausalLowPass,
+    butterworth_gain,
+    butterworth_sos,
+    import_log,
+    preprocess,
+    resample_uniform,
+)
 from arm_bringup.logs.sample import SAMPLE_SEED, sample_csv_text, synthesize_collective_log
+from arm_rostools.cdr import CdrLayoutError, canonical
 
 ROOT = Path(__file__).resolve().parents[1]
 SAMPLE = ROOT / "bags" / "liverpool_collective_sample.csv"
@@ -483,8 +489,8 @@ def test_canonical_bytes_keep_any_joint_trajectory():
 
 
 def test_trace_messages_round_trip_exactly():
-    from arm_pipeline.codecs import collective as cm
     from arm_bringup import inputs
+    from arm_pipeline.codecs import collective as cm
 
     trace = import_log(SAMPLE, rate_hz=200.0)
     msgs = list(inputs.trace_messages(trace))

@@ -10,8 +10,7 @@ import numpy as np
 import pytest
 import yaml
 
-from arm_model import ArmModel, ArmModelError, ModelDataError, UnknownPresetError, \
-    UnknownSideError
+from arm_model import ArmModel, ArmModelError, ModelDataError, UnknownPresetError, UnknownSideError
 from arm_model import data as model_data
 
 LOADERS = {

@@ -9,13 +9,12 @@ import os
 from pathlib import Path
 
 import pytest
+from conftest import bag_payloads, short_log
 
 from arm_bringup.batch import process
 from arm_bringup.live import run
 from arm_bringup.stages import PIPELINE, Pipeline, PipelineDescriptionError, StageEntry
 from arm_rostools.bags import verify
-
-from conftest import bag_payloads, short_log
 
 HELPERS = Path(__file__).parent / "ros_helpers"
 PASSTHROUGH = "/test/passthrough"

@@ -12,16 +12,22 @@ import time
 from pathlib import Path
 
 import pytest
+from conftest import ros_node
 
 from arm_rostools import play as pl
 from arm_rostools.bags import errors as bag_errors
 from arm_rostools.errors import ParameterError
-from arm_rostools.play import (PlaybackClock, Playback, PlayMessage, PlayOptions, SpinTimer,
-                               jitter_stats, load_source)
+from arm_rostools.play import (
+    Playback,
+    PlaybackClock,
+    PlayMessage,
+    PlayOptions,
+    SpinTimer,
+    jitter_stats,
+    load_source,
+)
 from arm_rostools.qos_adapt import adapt_offer_to_recorded_offers as adapt_qos
 from arm_rostools.ros_env import DomainLease, ros_environment
-
-from conftest import ros_node
 
 MS = 1_000_000
 T0 = 5_000 * MS          # fake steady clock at construction
@@ -381,8 +387,8 @@ def test_load_bag_filters_topics_and_keeps_the_bag_start(tmp_path):
 
 
 def test_csv_is_imported_on_the_fly(tmp_path):
-    from arm_pipeline.codecs import collective
     from arm_bringup import inputs, logs
+    from arm_pipeline.codecs import collective
     csv = _write_csv(tmp_path / "log.csv", seconds=0.5)
     src = load_source(csv, import_rate_hz=1000.0)
     expected = list(inputs.trace_messages(logs.import_log(csv, rate_hz=1000.0)))
@@ -454,8 +460,8 @@ def _finish(proc, timeout=30.0):
 def test_live_csv_every_message_byte_identical_in_order_with_clock(tmp_path, monkeypatch):
     from rosgraph_msgs.msg import Clock
 
-    from arm_pipeline.codecs import collective
     from arm_bringup import inputs, logs
+    from arm_pipeline.codecs import collective
     csv = _write_csv(tmp_path / "log.csv", seconds=1.0)
     expected = list(inputs.trace_messages(logs.import_log(csv, rate_hz=1000.0)))
     with DomainLease() as lease, _ros(lease.domain_id, monkeypatch) as (node, ex):
@@ -498,7 +504,8 @@ def _clock_sub_qos():
 
 @pytest.mark.ros
 def test_live_services_pause_resume_play_next_and_rate(tmp_path, monkeypatch):
-    from rcl_interfaces.msg import Parameter as ParamMsg, ParameterType, ParameterValue
+    from rcl_interfaces.msg import Parameter as ParamMsg
+    from rcl_interfaces.msg import ParameterType, ParameterValue
     from rcl_interfaces.srv import SetParameters
     from std_srvs.srv import Trigger
 
@@ -681,9 +688,9 @@ def test_round_trip_csv_import_bag_play_record_bag(tmp_path, rate, seconds, reco
     byte-identical payloads on /inceptor/collective at 1 kHz."""
     import signal
 
+    from arm_bringup.batch import import_to_bag
     from arm_pipeline.codecs import collective
     from arm_rostools.bags import BagReader, BagWriter, make_profile
-    from arm_bringup.batch import import_to_bag
     csv = _write_csv(tmp_path / "log.csv", seconds=seconds)
     bag, count = import_to_bag(csv, tmp_path / "imported", rate_hz=1000.0)  # `arm import-log`
     imported = [(m.log_time_ns, m.data) for m in BagReader(bag).messages()]

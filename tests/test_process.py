@@ -8,16 +8,21 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import SAMPLE, short_log, unreachable_cockpit
 from rclpy.serialization import deserialize_message
 from trajectory_msgs.msg import JointTrajectory
 
-from arm_rostools.bags import BagReader, verify
-from arm_pipeline.codecs.collective import decode as deserialize_collective
+from arm_bringup.batch import (
+    BatchPipeline,
+    CollectiveInput,
+    ProcessingError,
+    import_to_bag,
+    process,
+)
 from arm_bringup.logs import import_log
-from arm_bringup.batch import BatchPipeline, CollectiveInput, ProcessingError, import_to_bag, process
 from arm_ik.cockpit import load_cockpit
-
-from conftest import SAMPLE, short_log, unreachable_cockpit
+from arm_pipeline.codecs.collective import decode as deserialize_collective
+from arm_rostools.bags import BagReader, verify
 
 
 def _arm(*args: str) -> subprocess.CompletedProcess:

@@ -8,10 +8,9 @@ import time
 from pathlib import Path
 
 import pytest
+from conftest import ros_node
 
 from arm_rostools.ros_env import DomainLease
-
-from conftest import ros_node
 
 pytestmark = pytest.mark.ros
 
@@ -110,13 +109,12 @@ def test_without_subscriptions_the_executor_waits_and_a_destroyed_one_is_dropped
 def test_stage_node_keeps_the_middleware_queue_short_and_the_order(monkeypatch):
     """take_input moves everything queued in the middleware to the node's backlog, processes
     in order, and a message the executor hands over joins the end of the backlog."""
+    import numpy as np
     from trajectory_msgs.msg import JointTrajectory
 
     from arm_pipeline import qos, topics
     from arm_pipeline.codecs import kinematics
     from arm_pipeline.node import StageNode
-
-    import numpy as np
 
     monkeypatch.syspath_prepend(str(HELPERS))
     from passthrough_stage import TOPIC, PassThroughStage

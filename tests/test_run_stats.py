@@ -7,6 +7,7 @@ import io
 
 import numpy as np
 import pytest
+from conftest import bag_payloads, short_log
 
 from arm_bringup.batch import process
 from arm_bringup.progress import Progress
@@ -16,8 +17,6 @@ from arm_pipeline import topics
 from arm_pipeline.codecs import impedance as codec
 from arm_pipeline.codecs.dynamics import decode
 from arm_rostools.bags import BagReader, BagWriter
-
-from conftest import bag_payloads, short_log
 
 
 @pytest.fixture(scope="module")

@@ -11,10 +11,14 @@ from scipy.optimize import linprog, minimize
 
 from arm_impedance.errors import ImpedanceInputError, TorquelessModeInfeasibleError
 from arm_impedance.linearisation import linearise
-from arm_impedance.tlam import (activation_torque_matrix, modes_of,
-                                smallest_positive_combination, saturation_limit, sweep,
-                                torqueless_modes)
-
+from arm_impedance.tlam import (
+    activation_torque_matrix,
+    modes_of,
+    saturation_limit,
+    smallest_positive_combination,
+    sweep,
+    torqueless_modes,
+)
 
 #: The instant of thesis Figs. 44-45.
 FIGURE_44_S = 27.5

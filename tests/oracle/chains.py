@@ -25,8 +25,8 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from .model import ArmModel
 from . import muscle_law
+from .model import ArmModel
 from .rotations import log_so3
 
 
@@ -133,7 +133,7 @@ class PlanarChain:
         self.ntask = 2
 
     @classmethod
-    def thesis_table7(cls) -> "PlanarChain":
+    def thesis_table7(cls) -> PlanarChain:
         """The 3-link robot of thesis Table 7 (2L = 0.32 m, 1.8/1.6/1.6 kg, 0.015/0.013/0.013)."""
         return cls([0.32, 0.32, 0.32], [1.8, 1.6, 1.6], [0.015, 0.013, 0.013])
 

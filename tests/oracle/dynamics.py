@@ -29,8 +29,14 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .kinematics import Frames, angular_bias, angular_jacobian, point_bias, point_hessians, \
-    point_jacobians
+from .kinematics import (
+    Frames,
+    angular_bias,
+    angular_jacobian,
+    point_bias,
+    point_hessians,
+    point_jacobians,
+)
 
 MOVING_BODIES = np.array([1, 2, 3, 4])  # humerus, ulna, radius, hand
 

@@ -31,6 +31,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from arm_model.anthropometry import ArmParameters
+
 from .rotations import rot_axis, rot_x, rot_y, rot_z
 
 #: Position of each joint (q index) along the kinematic chain: q2, q3, q1, q4, q5, q6, q7.
@@ -77,7 +78,7 @@ class ChainGeometry:
 
     @classmethod
     def from_parameters(cls, params: ArmParameters, shoulder: NDArray[np.float64],
-                        trunk_rotation: NDArray[np.float64]) -> "ChainGeometry":
+                        trunk_rotation: NDArray[np.float64]) -> ChainGeometry:
         d, lf = params.axis_offset, params.forearm_length
         radial_head = np.array([0.0, -d, 0.0])
         distal_ulna = np.array([lf, d, 0.0])

@@ -20,14 +20,24 @@ from functools import lru_cache
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import dynamics, muscle_law
 from arm_model.anthropometry import HAND, ArmParameters, build_parameters
 from arm_model.data import load_geometry, load_joints, load_muscles, load_presets
 from arm_model.errors import ArmModelError, UnknownPresetError, UnknownSideError
+
+from . import dynamics, muscle_law
+from .kinematics import (
+    ChainGeometry,
+    Frames,
+    angular_bias,
+    angular_jacobian,
+    angular_jacobian_derivative,
+    forward,
+    point_bias,
+    point_hessians,
+    point_jacobians,
+    projected_point_hessians,
+)
 from .rotations import nearest_rotation
-from .kinematics import ChainGeometry, Frames, angular_bias, angular_jacobian, \
-    angular_jacobian_derivative, forward, point_bias, point_hessians, point_jacobians, \
-    projected_point_hessians
 
 #: Standard gravity [m/s^2], world -z.
 GRAVITY = np.array([0.0, 0.0, -9.80665])
@@ -126,7 +136,7 @@ class ArmModel:
     # ----------------------------------------------------------------- construction
     @classmethod
     def preset(cls, name: str, side: str = "right", data_dir: str | None = None,
-               **placement) -> "ArmModel":
+               **placement) -> ArmModel:
         """Build a shipped preset (``thesis_reference``, ``collective_pilot``, ``ectomorph``,
         ``endomorph``) for ``side`` (``"left"`` or ``"right"``).
 
@@ -144,7 +154,7 @@ class ArmModel:
             raise UnknownSideError(side)
         return cls(build_parameters(presets[name], geometry, muscles, joints), side, **placement)
 
-    def placed(self, shoulder: ArrayLike, trunk_rotation: ArrayLike) -> "ArmModel":
+    def placed(self, shoulder: ArrayLike, trunk_rotation: ArrayLike) -> ArmModel:
         """The same subject and side with another shoulder position and trunk orientation."""
         return ArmModel(self.params, self.side, shoulder, trunk_rotation, self.gravity)
 

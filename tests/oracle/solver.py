@@ -41,8 +41,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .chains import Chain
 from arm_ik.errors import IKConvergenceError
+
+from .chains import Chain
 from .springs import ErgonomicSprings
 
 

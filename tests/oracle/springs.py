@@ -41,7 +41,7 @@ class ErgonomicSprings:
 
     @classmethod
     def from_limits(cls, limits: ArrayLike, linear: ArrayLike = 1.0, power: ArrayLike = 1.0,
-                    exponent: int = 6) -> "ErgonomicSprings":
+                    exponent: int = 6) -> ErgonomicSprings:
         """Springs for joint ranges ``limits`` [rad], shape (n, 2)."""
         limits = np.asarray(limits, dtype=float)
         n = limits.shape[0]

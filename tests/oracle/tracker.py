@@ -23,9 +23,10 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .chains import ArmHandChain, Pose
 from arm_ik.cockpit import LeverCockpit
 from arm_ik.errors import TrajectoryJumpError, UnreachableTargetError
+
+from .chains import ArmHandChain, Pose
 from .solver import IKWeights, RedundantIK, solve_kkt
 from .springs import ErgonomicSprings
 

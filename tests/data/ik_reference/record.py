@@ -25,13 +25,14 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[2]
 sys.path.insert(0, str(ROOT / "tests"))
 
+from oracle import oracle_model  # noqa: E402
+from oracle.tracker import LeverIK as OracleLeverIK  # noqa: E402
+
 from arm_bringup.inputs import read_collective  # noqa: E402
 from arm_ik.cockpit import load_cockpit  # noqa: E402
 from arm_ik.stage import NOMINAL_GUESS  # noqa: E402
 from arm_ik.tracker import LeverIK  # noqa: E402
 from arm_model import ArmModel  # noqa: E402
-from oracle import oracle_model  # noqa: E402
-from oracle.tracker import LeverIK as OracleLeverIK  # noqa: E402
 
 SAMPLE = ROOT / "bags" / "liverpool_collective_sample.csv"
 OUTPUT = HERE / "collective_pilot_sample.npz"

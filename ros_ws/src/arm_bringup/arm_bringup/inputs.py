@@ -69,7 +69,7 @@ class CollectiveInput:
 
     @classmethod
     def from_payloads(cls, path: Path, payloads, metadata: dict[str, str] | None = None
-                      ) -> "CollectiveInput":
+                      ) -> CollectiveInput:
         """From serialized messages (an iterable of bytes), decoding each once."""
         return cls(path, [(collective.decode(data), data) for data in payloads],
                    dict(metadata or {}))

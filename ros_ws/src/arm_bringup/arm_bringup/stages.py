@@ -96,7 +96,7 @@ class Pipeline:
         if len(set(names)) != len(names):
             raise PipelineDescriptionError(f"stage names are not unique: {names}")
 
-    def extended(self, *entries: StageEntry) -> "Pipeline":
+    def extended(self, *entries: StageEntry) -> Pipeline:
         """This pipeline with ``entries`` appended."""
         return Pipeline(self.entries + tuple(entries), self.input_topic)
 

@@ -70,7 +70,7 @@ class PassivePilot:
         return np.polyval(self.numerator, s) / np.polyval(self.denominator, s)
 
     def scaled(self, gain: float, name: str | None = None, source: str | None = None
-               ) -> "PassivePilot":
+               ) -> PassivePilot:
         """gain × H(s)."""
         if not math.isfinite(gain):
             raise PilotModelError(f"{self.name}: the gain must be finite, got {gain}")

@@ -37,7 +37,6 @@ from arm_model.rotations import trunk_recline
 from .kernels import lever as _lever
 
 
-
 @dataclass(frozen=True)
 class Pose:
     """A target: grip position [m] (3,) and hand orientation (3, 3) in the world frame."""
@@ -81,7 +80,7 @@ class LeverCockpit:
     seat_reference: str = ""
     seat_scale: float = 1.0
 
-    def seated(self, model: ArmModel) -> "LeverCockpit":
+    def seated(self, model: ArmModel) -> LeverCockpit:
         r"""This cockpit with the seat adjusted for the pilot ``model``, as a pilot does.
 
         Rule (docs/decisions.md): the seat moves (a translation of the shoulder, the trunk's

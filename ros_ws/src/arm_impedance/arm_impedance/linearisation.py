@@ -174,7 +174,7 @@ class HandImpedance:
         """Largest relative asymmetry max|A - Aᵀ| / max|A| of K and R (rounding level)."""
         return np.maximum(_asymmetry(self.stiffness), _asymmetry(self.damping))
 
-    def at(self, point: ArrayLike) -> "HandImpedance":
+    def at(self, point: ArrayLike) -> HandImpedance:
         """The same impedance expressed at another world point [m] (3,) (:func:`transport`;
         the inertia moves like the stiffness). Single instants only."""
         if np.ndim(self.stiffness) != 2:

@@ -59,8 +59,15 @@ from numpy.typing import ArrayLike, NDArray
 from arm_model import ArmModel
 
 from .errors import ImpedanceInputError, TorquelessModeInfeasibleError
-from .linearisation import (ACTIVATION_TOLERANCE, JOINTS, MUSCLES, TWIST, Impedance, _vector,
-                            linearise)
+from .linearisation import (
+    ACTIVATION_TOLERANCE,
+    JOINTS,
+    MUSCLES,
+    TWIST,
+    Impedance,
+    _vector,
+    linearise,
+)
 
 #: The default margin m of V b ≥ m: every muscle's activation grows by at least k.
 DEFAULT_MARGIN = 1.0

@@ -139,7 +139,7 @@ class ArmModel:
     # ----------------------------------------------------------------- construction
     @classmethod
     def preset(cls, name: str, side: str = "right", data_dir: str | None = None,
-               **placement) -> "ArmModel":
+               **placement) -> ArmModel:
         """Build a shipped preset (``thesis_reference``, ``collective_pilot``, ``ectomorph``,
         ``endomorph``) for ``side`` (``"left"`` or ``"right"``).
 
@@ -157,7 +157,7 @@ class ArmModel:
             raise UnknownSideError(side)
         return cls(build_parameters(presets[name], geometry, muscles, joints), side, **placement)
 
-    def placed(self, shoulder: ArrayLike, trunk_rotation: ArrayLike) -> "ArmModel":
+    def placed(self, shoulder: ArrayLike, trunk_rotation: ArrayLike) -> ArmModel:
         """The same subject and side with another shoulder position and trunk orientation."""
         return ArmModel(self.params, self.side, shoulder, trunk_rotation, self.gravity)
 

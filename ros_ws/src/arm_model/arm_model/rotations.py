@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-
 from .kernels import so3 as _so3
 
 # The formulas are the compiled kernels' (one source for the per-sample code and for the rest);

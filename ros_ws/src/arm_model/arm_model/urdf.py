@@ -237,7 +237,7 @@ def link_names(side: str) -> dict[str, str]:
     return {"world": "world", **{role: f"{side}_{role}" for role in roles}}
 
 
-def to_urdf(model: "ArmModel", visuals: bool = True) -> str:
+def to_urdf(model: ArmModel, visuals: bool = True) -> str:
     """The URDF (XML text) of ``model``'s rigid-body chain; see the module docstring.
 
     Args:

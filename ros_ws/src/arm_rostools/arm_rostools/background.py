@@ -100,7 +100,7 @@ class BackgroundNode:
     def closed(self) -> bool:
         return self._closed
 
-    def __enter__(self) -> "BackgroundNode":
+    def __enter__(self) -> BackgroundNode:
         return self
 
     def __exit__(self, *exc) -> None:

@@ -16,10 +16,10 @@ length then the elements (strings NUL-terminated, length including the NUL).
 from __future__ import annotations
 
 import struct
-from functools import lru_cache
+from functools import cache
 
-from rosidl_parser import definition as d
 from rclpy.serialization import serialize_message
+from rosidl_parser import definition as d
 
 from .errors import RosToolsError
 from .msgtypes import message_class
@@ -42,7 +42,7 @@ class CdrLayoutError(RosToolsError, ValueError):
 _BASIC, _STRING, _NESTED, _SEQ_BASIC, _SEQ_STRING, _SEQ_NESTED, _FIXED, _SEQ_FIXED = range(8)
 
 
-@lru_cache(maxsize=None)
+@cache
 def _layout(msg_class) -> tuple[tuple, tuple[int, int] | None]:
     """``(plan, block)``: the operations per field of ``msg_class`` (opcodes above) and, when
     the whole message is one gapless block, its ``(alignment, size)``."""

@@ -18,7 +18,8 @@ the same queue. ``limit`` bounds the work per wake-up, so the other callbacks of
 
 from __future__ import annotations
 
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 
 def drain(subscription: Any, handler: Callable[..., Any], raw: bool, limit: int, *,

@@ -13,7 +13,7 @@ from __future__ import annotations
 import importlib
 import re
 import sys
-from functools import lru_cache
+from functools import cache
 
 from .errors import MessageTypeError
 
@@ -36,7 +36,7 @@ def full_type_name(type_name: str) -> str:
     return "/".join(split_type_name(type_name))
 
 
-@lru_cache(maxsize=None)
+@cache
 def message_class(type_name: str) -> type:
     """The Python class of a message type name (see the module docstring)."""
     package, kind, name = split_type_name(type_name)

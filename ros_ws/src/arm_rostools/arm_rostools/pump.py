@@ -22,7 +22,8 @@ whichever path takes a message). ``batch_interval_s`` trades latency for fewer w
 from __future__ import annotations
 
 import time
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 __all__ = ["SubscriptionPump"]
 

@@ -31,8 +31,13 @@ _ENUMS = {"system_default": "SYSTEM_DEFAULT", "keep_last": "KEEP_LAST", "keep_al
 def to_rclpy(profile: dict):
     """The rclpy ``QoSProfile`` of a v9 profile dict (infinite durations stay unspecified)."""
     from rclpy.duration import Duration
-    from rclpy.qos import (DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile,
-                           ReliabilityPolicy)
+    from rclpy.qos import (
+        DurabilityPolicy,
+        HistoryPolicy,
+        LivelinessPolicy,
+        QoSProfile,
+        ReliabilityPolicy,
+    )
 
     def enum(cls, value, fallback):
         name = _ENUMS.get(str(value))

@@ -58,7 +58,7 @@ class DomainLease:
             os.close(self._fd)
             self._fd = None
 
-    def __enter__(self) -> "DomainLease":
+    def __enter__(self) -> DomainLease:
         return self
 
     def __exit__(self, *exc) -> None:

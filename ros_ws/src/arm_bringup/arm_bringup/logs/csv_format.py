@@ -21,11 +21,26 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import LogFormatError, ParameterError
-from .columns import (AIRFRAME_Z_COLUMN, COLLECTIVE_COLUMNS, TIME_COLUMNS, check_columns,
-                      resolve_columns)
-from .validation import (DEFAULT_MAX_GAP_S, DEFAULT_RANGE_MARGIN_DEG, LEVER_TRAVEL_DEG,
-                         REFERENCE_DEG, RawLog, SampleSite, build_raw_log, check_limits,
-                         deg_to_percent, percent_to_deg, read_file_bytes)
+from .columns import (
+    AIRFRAME_Z_COLUMN,
+    COLLECTIVE_COLUMNS,
+    TIME_COLUMNS,
+    check_columns,
+    resolve_columns,
+)
+from .validation import (
+    DEFAULT_MAX_GAP_S,
+    DEFAULT_RANGE_MARGIN_DEG,
+    LEVER_TRAVEL_DEG,
+    REFERENCE_DEG,
+    RawLog,
+    SampleSite,
+    build_raw_log,
+    check_limits,
+    deg_to_percent,
+    percent_to_deg,
+    read_file_bytes,
+)
 
 __all__ = [
     "AIRFRAME_Z_COLUMN", "COLLECTIVE_COLUMNS", "DEFAULT_MAX_GAP_S", "DEFAULT_RANGE_MARGIN_DEG",

@@ -27,8 +27,15 @@ import numpy as np
 
 from ..errors import LogFormatError, ParameterError
 from .columns import check_columns, resolve_columns
-from .validation import (DEFAULT_MAX_GAP_S, DEFAULT_RANGE_MARGIN_DEG, RawLog, SampleSite,
-                         build_raw_log, check_limits, read_file_bytes)
+from .validation import (
+    DEFAULT_MAX_GAP_S,
+    DEFAULT_RANGE_MARGIN_DEG,
+    RawLog,
+    SampleSite,
+    build_raw_log,
+    check_limits,
+    read_file_bytes,
+)
 
 __all__ = ["MAT_SUFFIX", "read_mat_log"]
 

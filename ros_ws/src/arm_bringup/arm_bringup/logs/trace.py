@@ -17,11 +17,18 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..errors import LogFormatError, ParameterError
+from .filters import (
+    CUTOFF_HZ,
+    DEFAULT_RATE_HZ,
+    EDGE_PAD_S,
+    FILTER_ORDER,
+    CausalCollectiveFilter,
+    butterworth_sos,
+    resample_uniform,
+    zero_phase_chain,
+)
 from .formats import read_log
 from .validation import DEFAULT_MAX_GAP_S, DEFAULT_RANGE_MARGIN_DEG, LEVER_TRAVEL_DEG
-from .filters import (CUTOFF_HZ, DEFAULT_RATE_HZ, EDGE_PAD_S, FILTER_ORDER,
-                      CausalCollectiveFilter, butterworth_sos, resample_uniform,
-                      zero_phase_chain)
 
 __all__ = ["CollectiveTrace", "import_log", "preprocess"]
 

@@ -71,8 +71,13 @@ from __future__ import annotations
 import numpy as np
 
 from arm_model.kernels.dynamics import MOVING_BODIES, mass_matrix
-from arm_model.kernels.kinematics import (body_point, forward, grip_point, hand_jacobian,
-                                          projected_point_hessian_add)
+from arm_model.kernels.kinematics import (
+    body_point,
+    forward,
+    grip_point,
+    hand_jacobian,
+    projected_point_hessian_add,
+)
 from arm_model.kernels.linalg import lu_factor, lu_solve
 from arm_model.kernels.muscle_law import evaluate
 from arm_model.kernels.muscles import muscle_jacobian, weighted_hessian

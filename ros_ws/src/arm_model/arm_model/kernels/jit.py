@@ -73,7 +73,7 @@ class KernelSet:
         upstream: The kernel sets these kernels call into.
     """
 
-    def __init__(self, name: str, folder: Path, upstream: Iterable["KernelSet"] = ()) -> None:
+    def __init__(self, name: str, folder: Path, upstream: Iterable[KernelSet] = ()) -> None:
         self.name = name
         self.digest = source_digest(Path(folder), (u.digest for u in upstream))
         self.cache_dir = cache_root() / f"{name}-{self.digest}"

@@ -17,11 +17,10 @@ from dataclasses import dataclass
 from rclpy.serialization import deserialize_message
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-
 from ..errors import MessageContractError
-from . import wire
 from ..stamps import NS_PER_S, ns_from_stamp, stamp_from_ns
 from ..topics import COLLECTIVE, contract
+from . import wire
 
 TOPIC = COLLECTIVE
 MSG_TYPE = contract(COLLECTIVE).type_name

@@ -43,7 +43,7 @@ class Writer:
         self.buf = bytearray(prefix)
 
     @classmethod
-    def stamped(cls, stamp_ns: int, frame_id: str, names: Sequence[str]) -> "Writer":
+    def stamped(cls, stamp_ns: int, frame_id: str, names: Sequence[str]) -> Writer:
         """A writer past a Header and a string sequence (a message's ``names``), the part
         after the stamp taken from a per-topic cache (:func:`_names_block`)."""
         return cls(CDR_LE + _TIME.pack(*split_ns(stamp_ns)) + _names_block(frame_id, tuple(names)))
@@ -194,7 +194,7 @@ def _names_block(frame_id: str, names: tuple[str, ...]) -> bytes:
 
 
 @lru_cache(maxsize=64)
-def _trajectory_layout(frame_id: str, names: tuple[str, ...]) -> "TrajectoryLayout":
+def _trajectory_layout(frame_id: str, names: tuple[str, ...]) -> TrajectoryLayout:
     return TrajectoryLayout(frame_id, names)
 
 

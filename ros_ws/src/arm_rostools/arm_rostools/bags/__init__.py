@@ -7,8 +7,15 @@ ROS-free: writing, reading, reindexing/recovery and verification need only ``mca
     from arm_rostools.bags import BagWriter, BagReader, reindex, verify
 """
 
-from .errors import (BagCorruptError, BagDecodeError, BagError, BagExistsError,
-                     BagMissingError, BagTruncatedError, UnknownTopicError)
+from .errors import (
+                     BagCorruptError,
+                     BagDecodeError,
+                     BagError,
+                     BagExistsError,
+                     BagMissingError,
+                     BagTruncatedError,
+                     UnknownTopicError,
+)
 from .info import format_info
 from .qos import dump_profiles, make_profile, parse_profiles, profile_from_rclpy
 from .reader import BagMessage, BagReader, TopicInfo

@@ -26,7 +26,8 @@ The decoded objects are mcap_ros2's: attribute access by field name, as on ROS m
 from __future__ import annotations
 
 import re
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 from . import schema as schema_mod
 

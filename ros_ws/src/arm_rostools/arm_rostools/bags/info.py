@@ -7,7 +7,7 @@ from __future__ import annotations
 import time
 from typing import TYPE_CHECKING
 
-from .decode import is_service_event, service_type, SERVICE_EVENT_TOPIC_SUFFIX
+from .decode import SERVICE_EVENT_TOPIC_SUFFIX, is_service_event, service_type
 
 if TYPE_CHECKING:
     from .reader import BagReader
@@ -35,7 +35,7 @@ def format_time_point(ns: int) -> str:
     return f"{date} {clock}.{ns % 1_000_000_000:09d} ({format_seconds(ns)})"
 
 
-def format_info(bag: "BagReader") -> str:
+def format_info(bag: BagReader) -> str:
     start = bag.start_ns if bag.start_ns is not None else 0
     duration = bag.duration_ns
     files = [p.name for p in bag.files]

@@ -7,15 +7,22 @@ from __future__ import annotations
 import heapq
 import os
 import struct
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path, PurePath
-from typing import Any, Iterable, Iterator, NamedTuple
+from typing import Any, NamedTuple
 
+from . import decode as decode_mod
 from . import metadata as meta_mod
 from . import qos as qos_mod
-from . import decode as decode_mod
-from .errors import (BagCorruptError, BagDecodeError, BagError, BagMissingError,
-                     BagTruncatedError, UnknownTopicError)
+from .errors import (
+    BagCorruptError,
+    BagDecodeError,
+    BagError,
+    BagMissingError,
+    BagTruncatedError,
+    UnknownTopicError,
+)
 from .mcap_io import footer_ok
 
 
@@ -306,7 +313,7 @@ class BagReader:
         from .info import format_info
         return format_info(self)
 
-    def __enter__(self) -> "BagReader":
+    def __enter__(self) -> BagReader:
         return self
 
     def __exit__(self, *exc) -> None:

@@ -51,7 +51,7 @@ def split_type_name(type_name: str) -> tuple[str, str, str]:
     return match[1], (match[2] or "msg/").rstrip("/"), match[3]
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _read_interface(type_name: str, extension: str) -> tuple[str, str]:
     package, namespace, name = split_type_name(type_name)
     for share in share_dirs():
@@ -100,7 +100,7 @@ def _full_text(root: str, fmt: str) -> str:
     return SEPARATOR + "\n" + tag + root + "\n" + append(root, _MAX_DEPTH)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def message_definition(type_name: str) -> tuple[str, str]:
     """(schema encoding, schema text) for ``type_name``: ("ros2msg", text), or ("ros2idl",
     text) when no .msg file exists. Raises :class:`DefinitionNotFound` when neither exists."""
@@ -112,7 +112,7 @@ def message_definition(type_name: str) -> tuple[str, str]:
     return "ros2idl", _full_text(type_name, "idl")
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def type_hash(type_name: str) -> str:
     """``RIHS01_<sha256>`` of the type from its generated type-description JSON, or ""."""
     try:

@@ -223,7 +223,7 @@ class BagWriter:
     def topics(self) -> list[str]:
         return list(self._topics)
 
-    def __enter__(self) -> "BagWriter":
+    def __enter__(self) -> BagWriter:
         return self
 
     def __exit__(self, *exc) -> None:

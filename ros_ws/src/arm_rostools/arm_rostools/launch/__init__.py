@@ -13,8 +13,14 @@ from __future__ import annotations
 from .api import launch
 from .graph import Graph, NodeSpec, load_graph
 from .output import OutputSink, default_sink
-from .runner import (EXIT_INTERRUPTED, EXIT_NODE_FAILED, EXIT_TERMINATED, GraphResult,
-                     GraphRun, describe_exit)
+from .runner import (
+                     EXIT_INTERRUPTED,
+                     EXIT_NODE_FAILED,
+                     EXIT_TERMINATED,
+                     GraphResult,
+                     GraphRun,
+                     describe_exit,
+)
 
 __all__ = [
     "NodeSpec", "Graph", "GraphRun", "GraphResult", "OutputSink", "default_sink", "launch",

@@ -11,7 +11,7 @@ from __future__ import annotations
 import os
 import signal
 import threading
-from typing import Mapping
+from collections.abc import Mapping
 
 from ..ros_env import DomainLease
 from .graph import Graph, load_graph
@@ -19,7 +19,7 @@ from .output import OutputSink, default_sink
 from .runner import EXIT_INTERRUPTED, EXIT_TERMINATED
 
 
-def launch(graph: "Graph | str | os.PathLike", *, domain_id: int | None = None,
+def launch(graph: Graph | str | os.PathLike, *, domain_id: int | None = None,
            sink: OutputSink | None = None, sigint_timeout: float = 10.0,
            sigterm_timeout: float = 5.0, env: Mapping[str, str] | None = None) -> int:
     """Run a graph until a node ends it or the user interrupts; return the exit status.

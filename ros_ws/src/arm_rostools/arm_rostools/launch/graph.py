@@ -10,8 +10,9 @@ from __future__ import annotations
 
 import dataclasses
 import os
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import yaml
 
@@ -19,8 +20,7 @@ from ..errors import GraphError
 from .command import node_command
 from .output import OutputSink, default_sink
 from .runner import GraphRun
-from .validate import (EXECUTABLE_KINDS, GRAPH_KEYS, NODE_KEYS, check_env, validate_node,
-                       yaml_type)
+from .validate import EXECUTABLE_KINDS, GRAPH_KEYS, NODE_KEYS, check_env, validate_node, yaml_type
 
 
 @dataclasses.dataclass
@@ -75,7 +75,7 @@ class Graph:
     # -- construction ---------------------------------------------------------------------
 
     @classmethod
-    def from_yaml(cls, path: str | os.PathLike) -> "Graph":
+    def from_yaml(cls, path: str | os.PathLike) -> Graph:
         """Read and validate a graph file; every problem raises :class:`GraphError`."""
         path = Path(path)
         where = str(path)
@@ -102,7 +102,7 @@ class Graph:
 
     @classmethod
     def from_dict(cls, data: Any, *, source: str = "<graph>",
-                  base_dir: str | os.PathLike | None = None) -> "Graph":
+                  base_dir: str | os.PathLike | None = None) -> Graph:
         """Build from the parsed YAML structure (a mapping with ``nodes``) and validate."""
         if not isinstance(data, Mapping):
             raise GraphError(f"{source}: a graph is a mapping with a 'nodes' list, "
@@ -179,7 +179,7 @@ class Graph:
 
     def start(self, domain_id: int, *, env: Mapping[str, str] | None = None,
               sink: OutputSink | None = None, sigint_timeout: float = 10.0,
-              sigterm_timeout: float = 5.0, fail_fast: bool = False) -> "GraphRun":
+              sigterm_timeout: float = 5.0, fail_fast: bool = False) -> GraphRun:
         """Start every node in ``domain_id`` and return the running :class:`GraphRun`.
 
         ``env`` is the base environment (default: ours); ``sink`` receives every output line
@@ -198,7 +198,7 @@ class Graph:
         return run
 
 
-def load_graph(graph: "Graph | str | os.PathLike") -> Graph:
+def load_graph(graph: Graph | str | os.PathLike) -> Graph:
     """A :class:`Graph` from a Graph or a graph file path."""
     return graph if isinstance(graph, Graph) else Graph.from_yaml(graph)
 

@@ -12,7 +12,8 @@ import os
 import selectors
 import sys
 import threading
-from typing import TYPE_CHECKING, Callable, Iterable
+from collections.abc import Callable, Iterable
+from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
     from .runner import _Proc

@@ -18,8 +18,9 @@ import subprocess
 import tempfile
 import threading
 import time
+from collections.abc import Mapping
 from pathlib import Path
-from typing import TYPE_CHECKING, Mapping
+from typing import TYPE_CHECKING
 
 from ..errors import LaunchError
 from ..ros_env import ros_environment
@@ -404,7 +405,7 @@ class GraphRun:
         assert self._result is not None
         return self._result
 
-    def __enter__(self) -> "GraphRun":
+    def __enter__(self) -> GraphRun:
         return self
 
     def __exit__(self, *exc) -> None:

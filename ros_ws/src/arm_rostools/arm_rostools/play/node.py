@@ -17,7 +17,8 @@ import signal
 import sys
 import threading
 import time
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 from rclpy.node import Node
 
@@ -127,9 +128,9 @@ class TracePlayer(Node):
                  **kwargs) -> None:
         super().__init__(node_name, **kwargs)
         from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+        from rclpy.impl.implementation_singleton import rclpy_implementation
         from rosgraph_msgs.msg import Clock
         from std_srvs.srv import Trigger
-        from rclpy.impl.implementation_singleton import rclpy_implementation
         self._RCLError = rclpy_implementation.RCLError
         self.publish_retries = 0
         self._SetParametersResult = SetParametersResult
@@ -192,7 +193,8 @@ class TracePlayer(Node):
                                  timer=SpinTimer(int(spin_us * 1000) if spin_us > 0 else None),
                                  on_clock=self._publish_clock if self.clock_on_messages else None)
         if self.clock_hz > 0:
-            from rclpy.clock import Clock as RclClock, ClockType
+            from rclpy.clock import Clock as RclClock
+            from rclpy.clock import ClockType
             self.create_timer(1.0 / self.clock_hz, self._clock_tick,
                               clock=RclClock(clock_type=ClockType.STEADY_TIME))
 

@@ -16,8 +16,9 @@ import math
 import threading
 from array import array
 from collections import Counter
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
-from typing import Any, Callable, Iterable, Sequence
+from typing import Any
 
 from ..errors import ParameterError
 from .clock import NS_PER_S, PlaybackClock, check_rate

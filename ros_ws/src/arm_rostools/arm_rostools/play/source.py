@@ -10,9 +10,9 @@ and checked here, so a bad input is a one-line error before any node exists
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Sequence
 
 from ..bags import BagReader
 from ..bags import qos as bag_qos

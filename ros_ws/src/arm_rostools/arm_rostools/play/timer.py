@@ -14,7 +14,7 @@ import sys
 import threading
 import time
 from array import array
-from typing import Callable
+from collections.abc import Callable
 
 __all__ = ["DEFAULT_SPIN_US", "SpinTimer", "reduce_timer_slack"]
 

@@ -12,7 +12,8 @@ import contextlib
 import dataclasses
 import os
 import time
-from typing import Any, Callable, Iterable, Iterator, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
+from typing import Any
 
 from ..launch import Graph, GraphResult, GraphRun, OutputSink, load_graph
 from ..qos_adapt import adapt_request_to_offers
@@ -175,7 +176,7 @@ class LaunchedGraph:
 
 
 @contextlib.contextmanager
-def launch_graph(graph: "Graph | str | os.PathLike", wait_for_topics: Iterable[Any] = (), *,
+def launch_graph(graph: Graph | str | os.PathLike, wait_for_topics: Iterable[Any] = (), *,
                  timeout: float = 30.0, require_subscribers: bool = True,
                  domain_id: int | None = None, check_exit: bool = True,
                  sink: OutputSink | None = None, sigint_timeout: float = 5.0,
@@ -223,7 +224,7 @@ def launch_graph(graph: "Graph | str | os.PathLike", wait_for_topics: Iterable[A
                     lease.release()
 
 
-def graph_fixture(graph: "Graph | str | os.PathLike | Callable[[], Graph]",
+def graph_fixture(graph: Graph | str | os.PathLike | Callable[[], Graph],
                   wait_for_topics: Iterable[Any] = (), *, scope: str = "function",
                   name: str | None = None, **kwargs):
     """A pytest fixture that yields a :class:`LaunchedGraph` (see :func:`launch_graph`)::
