@@ -117,7 +117,7 @@ def main() -> None:
     for label, extra in (("ImpedanceStage, frozen instants", {}),
                          ("ImpedanceStage, every sample", {"every_samples": 1})):
         st = pipeline_stage("arm_impedance", **extra)
-        rate = len(kin) / _timed(lambda: [st.offer(topic, d) for topic, d in feed])
+        rate = len(kin) / _timed(lambda st=st: [st.offer(topic, d) for topic, d in feed])
         print(f"  {label:40s} {rate:9.0f} samples/s  {rate / base:6.2f}x the dynamics stage "
               f"({st.instants} instants)")
 

@@ -234,7 +234,7 @@ def design(targets_deg=(90.0, 0.0, -30.0)) -> None:
     pivot, roll = np.array(base.pivot), 0.0
     for _ in range(10):
         pivot = least_squares(residual, pivot, args=(roll,), diff_step=1e-3, xtol=1e-12).x
-        best = minimize_scalar(lambda r: configuration_energy(*solve(pivot, r)),
+        best = minimize_scalar(lambda r, pivot=pivot: configuration_energy(*solve(pivot, r)),
                                bounds=(-30.0, 60.0), method="bounded", options={"xatol": 0.01})
         print(f"pivot {np.round(pivot, 5).tolist()} m, energy-optimal roll {best.x:.2f} deg")
         converged = abs(best.x - roll) < 0.02

@@ -117,7 +117,7 @@ def test_mcap_and_mcap_ros2_read_it(small_bag):
         summary = reader.get_summary()
         got = []
         decoded = []
-        for schema, channel, message, obj in reader.iter_decoded_messages(log_time_order=True):
+        for _schema, channel, message, obj in reader.iter_decoded_messages(log_time_order=True):
             got.append((channel.topic, message.data, message.log_time, message.publish_time))
             decoded.append((channel.topic, obj))
     assert header.profile == "ros2"
@@ -237,7 +237,7 @@ rosbag2_bagfile_information:
       message_count: 3
   custom_data:
     source: "synthetic: not a real log"
-  ros_distro: jazzy"""
+  ros_distro: jazzy"""  # noqa: E501 (the type hashes, compared byte for byte)
 
 
 def test_metadata_yaml_is_rosbag2_v9(tmp_path):
@@ -269,7 +269,8 @@ def test_schema_text_is_rosbag2s_concatenation(small_bag):
                 + sep + "MSG: builtin_interfaces/Time\n" + msg("builtin_interfaces", "Time")
                 + sep + "MSG: trajectory_msgs/JointTrajectoryPoint\n"
                 + msg("trajectory_msgs", "JointTrajectoryPoint")
-                + sep + "MSG: builtin_interfaces/Duration\n" + msg("builtin_interfaces", "Duration"))
+                + sep + "MSG: builtin_interfaces/Duration\n"
+                + msg("builtin_interfaces", "Duration"))
     path, _ = small_bag
     summary = make_reader(open(path / "run_0.mcap", "rb")).get_summary()
     schemas = {s.name: s for s in summary.schemas.values()}

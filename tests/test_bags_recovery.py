@@ -95,8 +95,8 @@ def test_kill_9_writer_then_reindex(tmp_path):
     assert verify(bag_dir).ok
     meta = yaml.safe_load((bag_dir / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     assert meta["message_count"] == len(got) == bag.message_count
-    assert meta["topics_with_message_count"][0]["topic_metadata"]["type_description_hash"].startswith(
-        "RIHS01_")
+    topic = meta["topics_with_message_count"][0]["topic_metadata"]
+    assert topic["type_description_hash"].startswith("RIHS01_")
 
     from rosbags.rosbag2 import Reader
     with Reader(bag_dir) as reader:

@@ -116,7 +116,7 @@ def test_energy_balance_along_trajectories(arm):
     for seed in (5, 6, 7):
         traj = Trajectory(seed)
         for t in np.linspace(0.0, 2.0, 7):
-            de = d_dt(lambda s: _energy(arm, traj, s), t)
+            de = d_dt(lambda s, traj=traj: _energy(arm, traj, s), t)
             tau = arm.inverse_dynamics(traj.q(t), traj.qd(t), traj.qdd(t))
             power = traj.qd(t) @ tau
             scale = np.abs(traj.qd(t)) @ np.abs(tau)
@@ -137,7 +137,7 @@ def test_lagrange_equations_along_trajectories(arm):
         traj = Trajectory(seed)
         for t in (0.3, 1.1):
             q, qd, qdd = traj.q(t), traj.qd(t), traj.qdd(t)
-            dp = d_dt(lambda s: momentum(traj.q(s), traj.qd(s)), t)
+            dp = d_dt(lambda s, traj=traj: momentum(traj.q(s), traj.qd(s)), t)
             dtdq = np.array([(arm.kinetic_energy(q + h * e, qd) - arm.kinetic_energy(q - h * e, qd))
                              / (2 * h) for e in eye])
             dvdq = np.array([(arm.potential_energy(q + h * e) - arm.potential_energy(q - h * e))

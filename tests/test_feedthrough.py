@@ -184,7 +184,8 @@ def test_an_upward_acceleration_makes_the_arm_sag_and_the_grip_go_down(model, fr
         assert f.acceleration_gain < 0.0 and s.lever_angle < 0.0 and dp[2] < 0.0
         print(f"t={t[k]:5.1f} s  b={f.acceleration_gain:+.4f} kg m (hand alone "
               f"{b_hand:+.4f}, rest {f.acceleration_gain - b_hand:+.4f})  "
-              f"b/k={f.static_gain:+.5f} rad per m/s²  grip dz per m/s² {dp[2] / acc * 1e3:+.3f} mm")
+              f"b/k={f.static_gain:+.5f} rad per m/s²  "
+              f"grip dz per m/s² {dp[2] / acc * 1e3:+.3f} mm")
 
 
 # ---------------------------------------------------------------------------- dynamics

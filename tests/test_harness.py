@@ -147,7 +147,7 @@ def test_teardown_happens_when_the_test_body_fails():
         with launch_graph(talker_relay("boom"), wait_for_topics=TOPICS, timeout=60) as g:
             pids = list(g.pids.values())
             assert all(not gone(pid) for pid in pids)
-            1 / 0
+            raise ZeroDivisionError("the test body fails")
     assert g.processes_alive() == []
     assert all(gone(pid) for pid in pids)
     assert g.collector.closed
@@ -311,7 +311,7 @@ def test_player_and_recorder_twice_in_parallel(tmp_path):
     assert not errors, errors
     assert outs[1]["handle"].domain_id != outs[2]["handle"].domain_id
     assert not set(outs[1]["payloads"]) & set(outs[2]["payloads"])  # distinguishable runs
-    for run, out in outs.items():
+    for _run, out in outs.items():
         assert out["result"] is not None, "the player did not finish"
         assert out["result"].ok and out["result"].reason == "node 'player' finished"
         assert out["result"].escalated == {}  # the recorder finished on SIGINT

@@ -72,7 +72,8 @@ def save_v73(path: Path, variables: dict[str, np.ndarray], struct: str | None = 
             v = np.asarray(values, dtype=float)
             d = target.create_dataset(name, data=v.reshape(1, -1) if column else v.reshape(-1, 1))
             d.attrs["MATLAB_class"] = np.bytes_("double")
-    header = b"MATLAB 7.3 MAT-file, Platform: GLNXA64, Created on: Tue Dec 15 2026 HDF5 schema 1.00 ."
+    header = (b"MATLAB 7.3 MAT-file, Platform: GLNXA64, Created on: Tue Dec 15 2026 "
+              b"HDF5 schema 1.00 .")
     with open(path, "r+b") as f:
         f.write(header.ljust(116) + bytes(8) + b"\x00\x02IM")
     return path

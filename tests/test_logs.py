@@ -388,7 +388,8 @@ def test_percent_deg_rad_give_the_same_trace(tmp_path):
                "collective_percent": (deg - 17.5) / 35.0 * 100.0}
     traces = []
     for col, values in columns.items():
-        text = f"time,{col}\n" + "".join(f"{float(ti)!r},{float(v)!r}\n" for ti, v in zip(t, values))
+        text = f"time,{col}\n" + "".join(f"{float(ti)!r},{float(v)!r}\n"
+                                         for ti, v in zip(t, values))
         traces.append(import_log(write(tmp_path, text, f"{col}.csv")))
     for tr in traces[1:]:
         np.testing.assert_array_equal(tr.t, traces[0].t)
@@ -449,7 +450,8 @@ def test_joint_trajectory_round_trip():
     from arm_pipeline.codecs import collective as cm
 
     stamp = 12 * 10**9 + 345_678_901
-    msg = cm.to_message(cm.CollectiveSample(stamp, 0.30543261909900765, -1.2345678901234567e-3, 9.87e-7))
+    msg = cm.to_message(cm.CollectiveSample(stamp, 0.30543261909900765, -1.2345678901234567e-3,
+                                            9.87e-7))
     assert msg.header.stamp.sec == 12 and msg.header.stamp.nanosec == 345_678_901
     assert list(msg.joint_names) == ["collective"] and len(msg.points) == 1
     p = msg.points[0]

@@ -84,7 +84,8 @@ def test_joint_space_quantities_identical(pair):
     for q in _qs(5, 4):
         qd, qdd = rng.normal(size=7), rng.normal(size=7)
         a = rng.uniform(0, 1, 25)
-        np.testing.assert_allclose(left.muscle_lengths(q), right.muscle_lengths(q), rtol=0, atol=TOL)
+        np.testing.assert_allclose(left.muscle_lengths(q), right.muscle_lengths(q),
+                                   rtol=0, atol=TOL)
         np.testing.assert_allclose(left.muscle_length_jacobian(q), right.muscle_length_jacobian(q),
                                    rtol=0, atol=TOL)
         np.testing.assert_allclose(left.muscle_length_hessian(q), right.muscle_length_hessian(q),

@@ -231,7 +231,8 @@ def _arm_cli(*args):
 
 
 @pytest.mark.parametrize("edit,needle", [
-    (("L0_mm: 159, F0_N: 1142.6", "L0_mm: abc, F0_N: 1142.6"), "'muscles[2].L0_mm': expected a number"),
+    (("L0_mm: 159, F0_N: 1142.6", "L0_mm: abc, F0_N: 1142.6"),
+     "'muscles[2].L0_mm': expected a number"),
     (("L0_mm: 159, F0_N: 1142.6", "F0_N: 1142.6"), "'muscles[2].L0_mm': missing"),
 ])
 @pytest.mark.integration

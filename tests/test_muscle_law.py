@@ -198,7 +198,8 @@ def test_passive_energy_derivative_is_passive_force(table):
     for x in (0.3, 0.8, 1.0, 1.2, 1.4, 1.6, 1.8, 2.0):
         length = x * L0
         h = 1e-6 * L0
-        fd = (ml.passive_energy(length + h, L0, F0) - ml.passive_energy(length - h, L0, F0)) / (2 * h)
+        fd = ((ml.passive_energy(length + h, L0, F0) - ml.passive_energy(length - h, L0, F0))
+              / (2 * h))
         np.testing.assert_allclose(fd, F0 * ml.f3(x), rtol=1e-7, atol=1e-7)
     # zero at the slack length x = 0.22, where f3 vanishes
     # (a lower limit at x = 0 instead would give ~F0 L0 0.13 0.22^11 / 11 ~ 1e-8 J)

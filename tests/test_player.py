@@ -452,7 +452,7 @@ def _finish(proc, timeout=30.0):
     except subprocess.TimeoutExpired:
         proc.kill()
         out, err = proc.communicate()
-        raise AssertionError(f"player did not finish: {err[-2000:]}")
+        raise AssertionError(f"player did not finish: {err[-2000:]}") from None
     return proc.returncode, out, err
 
 
@@ -523,7 +523,7 @@ def test_live_services_pause_resume_play_next_and_rate(tmp_path, monkeypatch):
             for k in range(3):
                 r = _call(node, ex, Trigger, "/trace_player/play_next")
                 assert r.success, r.message
-                assert _spin_until(ex, lambda: len(got) == k + 1, 5.0)
+                assert _spin_until(ex, lambda k=k: len(got) == k + 1, 5.0)
             _spin_until(ex, lambda: False, 0.3)  # nothing else may arrive while paused
             assert len(got) == 3
             rate = SetParameters.Request(parameters=[ParamMsg(

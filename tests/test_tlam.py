@@ -111,8 +111,8 @@ def test_combination_equals_scipys_on_the_same_problem(sweeps):
         start = linprog(np.zeros(18), A_ub=-v, b_ub=-np.full(25, 2.0), bounds=(None, None))
         assert start.success
         ref = minimize(lambda b: 0.5 * b @ b, start.x, jac=lambda b: b, method="SLSQP",
-                       constraints=[{"type": "ineq", "fun": lambda b: v @ b - 1.0,
-                                     "jac": lambda b: v}],
+                       constraints=[{"type": "ineq", "fun": lambda b, v=v: v @ b - 1.0,
+                                     "jac": lambda b, v=v: v}],
                        options={"ftol": 1e-12, "maxiter": 500})
         assert ref.success
         np.testing.assert_allclose(s.combination.coefficients, ref.x, rtol=0, atol=1e-6)

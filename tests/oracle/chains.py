@@ -7,7 +7,8 @@ A chain exposes, for joint coordinates q (n,) and a task of dimension m:
 * ``task_jacobian(q)`` (m, n): the task velocity per joint velocity;
 * ``task_bias(q, qd)`` (m,): :math:`\dot J \dot q`;
 * ``mass_matrix(q)`` (n, n);
-* ``task_curvature(q, multipliers)`` (n, n): :math:`\sum_k \lambda_k \partial J_{k\cdot}/\partial q`,
+* ``task_curvature(q, multipliers)`` (n, n):
+  :math:`\sum_k \lambda_k \partial J_{k\cdot}/\partial q`,
   the constraint part of the Lagrangian's Hessian, which makes the position-level Newton
   iteration quadratically convergent;
 * ``passive(q)``: gradient (n,) [J/rad] and a positive semi-definite Hessian approximation

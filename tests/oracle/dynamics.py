@@ -43,7 +43,8 @@ MOVING_BODIES = np.array([1, 2, 3, 4])  # humerus, ulna, radius, hand
 
 @dataclass(frozen=True)
 class InertialParameters:
-    """Masses [kg] (4,), principal inertias about the CoM [kg m^2] (4, 3), CoMs in body frames (4, 3)."""
+    """Masses [kg] (4,), principal inertias about the CoM [kg m^2] (4, 3), CoMs in body frames
+    (4, 3)."""
 
     mass: NDArray[np.float64]
     inertia: NDArray[np.float64]

@@ -115,7 +115,8 @@ class Frames:
     anchors: NDArray[np.float64]
 
     def points(self, bodies: NDArray[np.int_], local: NDArray[np.float64]) -> NDArray[np.float64]:
-        """World positions of body-fixed points: ``local[n]`` on body ``bodies[n]``, shape (n, 3)."""
+        """World positions of body-fixed points: ``local[n]`` on body ``bodies[n]``, shape
+        (n, 3)."""
         return self.origin[bodies] + np.einsum("nij,nj->ni", self.rotation[bodies], local)
 
 
@@ -218,5 +219,6 @@ def angular_jacobian_derivative(frames: Frames, body: int) -> NDArray[np.float64
 
 
 def point_bias(hessians: NDArray[np.float64], qd: NDArray[np.float64]) -> NDArray[np.float64]:
-    r""":math:`\dot J \dot q = \sum_{ij} \partial^2 p/\partial q_i \partial q_j \dot q_i \dot q_j`; shape (n, 3)."""
+    r""":math:`\dot J \dot q = \sum_{ij} \partial^2 p/\partial q_i \partial q_j \dot q_i \dot q_j`;
+    shape (n, 3)."""
     return np.einsum("nkij,i,j->nk", hessians, qd, qd)

@@ -273,9 +273,11 @@ class ArmModel:
     def muscle_geometry(self, q: ArrayLike, hessian: bool = True) -> MuscleGeometry:
         r"""Lengths, length Jacobian and (optionally) length Hessians.
 
-        With :math:`d = P_2 - P_1`, :math:`l = |d|`, :math:`e = d/l`, :math:`D = \partial d/\partial q`:
+        With :math:`d = P_2 - P_1`, :math:`l = |d|`, :math:`e = d/l`,
+        :math:`D = \partial d/\partial q`:
         :math:`\partial l/\partial q = e^T D` and
-        :math:`\partial^2 l/\partial q^2 = D^T (I - e e^T) D / l + \sum_k e_k \partial^2 d_k/\partial q^2`.
+        :math:`\partial^2 l/\partial q^2 = D^T (I - e e^T) D / l
+        + \sum_k e_k \partial^2 d_k/\partial q^2`.
         """
         f = self.frames(q)
         p = self.params

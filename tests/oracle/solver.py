@@ -15,10 +15,10 @@ Position (eqs. 3.14-3.15)
         \begin{Bmatrix} -\nabla E - 2 w_q M (q - q_{prev}) \\ e(q) \end{Bmatrix},
 
     e the task error (target minus current) and :math:`\lambda` the multipliers of the previous
-    iterate (the constraint curvature makes the iteration quadratically convergent). M is frozen at :math:`q_{prev}` during one
-    solve, so the objective is well defined. With isotropic linear springs and
-    :math:`w_q = 0`, one step from the springs' rest point is the minimum-norm solution
-    :math:`J^+ e` (eq. 3.12).
+    iterate (the constraint curvature makes the iteration quadratically convergent). M is frozen
+    at :math:`q_{prev}` during one solve, so the objective is well defined. With isotropic
+    linear springs and :math:`w_q = 0`, one step from the springs' rest point is the
+    minimum-norm solution :math:`J^+ e` (eq. 3.12).
 
 Velocity (eqs. 3.22-3.24)
     :math:`\min \tfrac12 (\dot q - \dot q_0)^T R (\dot q - \dot q_0) + w_{\dot q} \tfrac12

@@ -3,7 +3,8 @@ r"""Time-marching IK along an imposed lever motion: positions, then velocities, 
 At each sample k (step h), with the imposed grip pose, twist and acceleration:
 
 1. position level from :math:`q_{k-1}` (Newton on the KKT system, M frozen at :math:`q_{k-1}`);
-2. velocity level with :math:`\dot q_0 = (q_k - q_{k-1})/h` and :math:`\dot q_{prev} = \dot q_{k-1}`;
+2. velocity level with :math:`\dot q_0 = (q_k - q_{k-1})/h` and
+   :math:`\dot q_{prev} = \dot q_{k-1}`;
 3. acceleration level with :math:`\ddot q_0 = (\dot q_k - \dot q_{k-1})/h`, :math:`\ddot q_{prev}
    = \ddot q_{k-1}`.
 
@@ -12,8 +13,9 @@ itself: the optimum moves with the target so that the Lagrangian's Hessian :math
 task Jacobian satisfy :math:`H_L \dot q + J^T \dot\lambda = 0`, :math:`J \dot q = v`, i.e.
 :math:`\dot q_0 = \arg\min \tfrac12 \dot q^T H_L \dot q` s.t. :math:`J \dot q = v` (and the same
 for :math:`\ddot q_0` with the acceleration constraint, neglecting :math:`\dot H_L`). Starting from
-zero instead would put a null-space transient of tens of rad/s^2 into the first accelerations. Every sample carries its constraint
-residuals; nothing is published or returned for a sample that failed.
+zero instead would put a null-space transient of tens of rad/s^2 into the first accelerations.
+Every sample carries its constraint residuals; nothing is published or returned for a
+sample that failed.
 """
 
 from __future__ import annotations
@@ -122,7 +124,8 @@ class LeverIK:
                             ) -> NDArray[np.float64]:
         """Hessian of the position-level Lagrangian at a solution (energy, distance, curvature)."""
         _, hess = self.solver.configuration_gradient(q)
-        hess = hess + 2.0 * self.solver.weights.w_q * mass + self.chain.task_curvature(q, multipliers)
+        hess = (hess + 2.0 * self.solver.weights.w_q * mass
+                + self.chain.task_curvature(q, multipliers))
         return 0.5 * (hess + hess.T)
 
     def step(self, t: float, angle: float, rate: float, acceleration: float) -> IKSample:

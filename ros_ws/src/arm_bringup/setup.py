@@ -14,7 +14,8 @@ setup(
     zip_safe=False,
     maintainer="Pilot arm impedance maintainers",
     maintainer_email="maintainers@pilot-arm-impedance.invalid",
-    description="Assembly of the pilot-arm pipeline: the stage description, batch and live runs, log import, studies, reports and the `arm` CLI.",
+    description="Assembly of the pilot-arm pipeline: the stage description, batch and live runs, "
+                "log import, studies, reports and the `arm` CLI.",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [

@@ -14,7 +14,8 @@ setup(
     zip_safe=False,
     maintainer="Pilot arm impedance maintainers",
     maintainer_email="maintainers@pilot-arm-impedance.invalid",
-    description="Contracts of the pilot-arm pipeline: topic names, QoS, message codecs, diagnostics and markers, the stage protocol and the stage node base.",
+    description="Contracts of the pilot-arm pipeline: topic names, QoS, message codecs, "
+                "diagnostics and markers, the stage protocol and the stage node base.",
     license="Apache-2.0",
     entry_points={"console_scripts": []},
 )

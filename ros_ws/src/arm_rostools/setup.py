@@ -14,7 +14,9 @@ setup(
     zip_safe=False,
     maintainer="Pilot arm impedance maintainers",
     maintainer_email="maintainers@pilot-arm-impedance.invalid",
-    description="Generic ROS 2 tooling the Jazzy wheels lack: rosbag2-compatible MCAP bags, player, recorder, graph launcher and test harness, topic and node inspection.",
+    description="Generic ROS 2 tooling the Jazzy wheels lack: rosbag2-compatible MCAP bags, "
+                "player, recorder, graph launcher and test harness, topic and node inspection.",
     license="Apache-2.0",
-    entry_points={"console_scripts": ["arm_recorder = arm_rostools.cli.record:main", "arm_player = arm_rostools.play.node:main"]},
+    entry_points={"console_scripts": ["arm_recorder = arm_rostools.cli.record:main",
+                                      "arm_player = arm_rostools.play.node:main"]},
 )

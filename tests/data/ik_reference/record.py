@@ -60,7 +60,8 @@ def main() -> int:
     for k, args in enumerate(zip(t, angle, rate, acc)):
         s = oracle.step(*args)
         for key in BOUNDS:
-            worst[key] = max(worst[key], float(np.max(np.abs(getattr(s, key) - getattr(traj, key)[k]))))
+            worst[key] = max(worst[key],
+                             float(np.max(np.abs(getattr(s, key) - getattr(traj, key)[k]))))
         same_iterations &= s.iterations == traj.iterations[k]
     print(f"{len(t)} samples; compiled vs oracle: max |dq| {worst['q']:.1e} rad, "
           f"|dqd| {worst['qd']:.1e} rad/s, |dqdd| {worst['qdd']:.1e} rad/s^2, "

@@ -3,14 +3,14 @@
 Read from the bag alone, so ``arm run``'s summary, ``arm process``'s sweep table and the
 report agree:
 
-- :func:`analyse` (one pass over the bag) gives both. Latencies: per stage, the time from the publication of a sample's input to the
-  publication of that sample's first output, p50 and p99 [ms]. The recorder stores each
-  message's source (publish) time beside its receive time; a stage's latency is
-  ``publish(output, s) - max over its inputs publish(input, s)`` for every stamp s both carry,
-  so it includes the transport from the stage before and any queueing, not the recorder's
-  own delay. The whole pipeline's latency is that of the last per-sample output against the
-  player's input. A batch bag (``arm process``) logs every message at its sample time: its
-  latencies are zero and are not reported.
+- :func:`analyse` (one pass over the bag) gives both. Latencies: per stage, the time from the
+  publication of a sample's input to the publication of that sample's first output, p50 and p99
+  [ms]. The recorder stores each message's source (publish) time beside its receive time; a stage's
+  latency is ``publish(output, s) - max over its inputs publish(input, s)`` for every stamp s both
+  carry, so it includes the transport from the stage before and any queueing, not the recorder's own
+  delay. The whole pipeline's latency is that of the last per-sample output against the player's
+  input. A batch bag (``arm process``) logs every message at its sample time: its latencies are zero
+  and are not reported.
 - Key results: the lever's mean stiffness, damping, natural frequency and damping ratio
   over the frozen instants, and the most active muscles (mean activation over every sample).
 """

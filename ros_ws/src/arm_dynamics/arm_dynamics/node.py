@@ -19,7 +19,8 @@ from .stage import DynamicsStage
 
 
 def main(args: list[str] | None = None, exit_process: bool = False) -> int:
-    return run_stage_node(DynamicsStage, args, config_errors=DynamicsStage.errors, exit_process=exit_process)
+    return run_stage_node(DynamicsStage, args, config_errors=DynamicsStage.errors,
+                          exit_process=exit_process)
 
 
 if __name__ == "__main__":

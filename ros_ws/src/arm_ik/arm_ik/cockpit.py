@@ -169,7 +169,8 @@ def load_cockpit(name_or_path: str | Path) -> LeverCockpit:
     side = f.text(doc, "side", "", ("left", "right"))
     direction = f.vector(doc, "lever_direction", "", 3)
     if abs(direction[1]) > 1e-12 or np.linalg.norm(direction) == 0:
-        raise ModelDataError(str(path), "lever_direction", "must be a non-zero vector in the x-z plane")
+        raise ModelDataError(str(path), "lever_direction",
+                             "must be a non-zero vector in the x-z plane")
     return LeverCockpit(
         name=f.text(doc, "name", ""),
         description=f.text(doc, "description", ""),

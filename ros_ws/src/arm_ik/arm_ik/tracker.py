@@ -3,7 +3,8 @@ r"""Time-marching IK along an imposed lever motion: positions, then velocities, 
 At each sample k (step h), with the imposed grip pose, twist and acceleration:
 
 1. position level from :math:`q_{k-1}` (Newton on the KKT system, M frozen at :math:`q_{k-1}`);
-2. velocity level with :math:`\dot q_0 = (q_k - q_{k-1})/h` and :math:`\dot q_{prev} = \dot q_{k-1}`;
+2. velocity level with :math:`\dot q_0 = (q_k - q_{k-1})/h` and
+   :math:`\dot q_{prev} = \dot q_{k-1}`;
 3. acceleration level with :math:`\ddot q_0 = (\dot q_k - \dot q_{k-1})/h`, :math:`\ddot q_{prev}
    = \ddot q_{k-1}`.
 

@@ -20,7 +20,8 @@ from .stage import ImpedanceStage
 
 
 def main(args: list[str] | None = None, exit_process: bool = False) -> int:
-    return run_stage_node(ImpedanceStage, args, config_errors=ImpedanceStage.errors, exit_process=exit_process)
+    return run_stage_node(ImpedanceStage, args, config_errors=ImpedanceStage.errors,
+                          exit_process=exit_process)
 
 
 if __name__ == "__main__":

@@ -80,7 +80,8 @@ class FieldReader:
         if not isinstance(value, list) or len(value) != size:
             raise ModelDataError(self.path, field, f"expected a list of {size} numbers")
         for i, item in enumerate(value):
-            if isinstance(item, bool) or not isinstance(item, (int, float)) or not np.isfinite(item):
+            if (isinstance(item, bool) or not isinstance(item, (int, float))
+                    or not np.isfinite(item)):
                 raise ModelDataError(self.path, f"{field}[{i}]", f"expected a number, got {item!r}")
         return np.array(value, dtype=float)
 
@@ -179,7 +180,8 @@ def load_presets(path: str | Path | None = None) -> dict[str, Preset]:
                 inertia=f.vector(s_node, "inertia_kgmm2", s_where, 3) * KGMM2,
             )
             if np.any(segments[seg].inertia <= 0):
-                raise ModelDataError(str(path), f"{s_where}.inertia_kgmm2", "moments must be positive")
+                raise ModelDataError(str(path), f"{s_where}.inertia_kgmm2",
+                                     "moments must be positive")
         if abs(segments["radius"].length - segments["ulna"].length) > 1e-12:
             raise ModelDataError(str(path), f"{where}.segments", "radius and ulna lengths differ")
         out[name] = Preset(

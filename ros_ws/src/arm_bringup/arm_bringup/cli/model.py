@@ -123,7 +123,8 @@ def describe_posture(model: ArmModel, cockpit, q, percent: float) -> str:
 
     grip, _ = model.hand_pose(q)
     lines = [f"Posture of {model.name} ({model.side} arm) holding the {cockpit.name} grip at "
-             f"{percent:+g} % of travel (lever {np.degrees(cockpit.angle_from_percent(percent)):.2f}"
+             f"{percent:+g} % of travel (lever "
+             f"{np.degrees(cockpit.angle_from_percent(percent)):.2f}"
              f" deg), the minimum of the ergonomic springs plus the muscles' passive energy",
              f"  grip point {grip[0]:+.4f} {grip[1]:+.4f} {grip[2]:+.4f} m from the shoulder; "
              f"pivot {cockpit.pivot[0]:+.3f} {cockpit.pivot[1]:+.3f} {cockpit.pivot[2]:+.3f} m"

@@ -26,7 +26,8 @@ from .writer import LIBRARY, BagWriter
 
 __all__ = [
     "BagCorruptError", "BagDecodeError", "BagError", "BagExistsError", "BagMessage",
-    "BagMissingError", "BagReader", "BagTruncatedError", "BagWriter", "LIBRARY", "ReindexReport", "TopicInfo",
+    "BagMissingError", "BagReader", "BagTruncatedError", "BagWriter", "LIBRARY", "ReindexReport",
+    "TopicInfo",
     "UnknownTopicError", "VerifyReport", "dump_profiles", "format_info", "make_profile",
     "message_definition", "parse_profiles", "profile_from_rclpy", "reindex", "type_hash",
     "verify",

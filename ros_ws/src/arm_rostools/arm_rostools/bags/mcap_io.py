@@ -26,7 +26,8 @@ from pathlib import Path
 
 MAGIC = b"\x89MCAP0\r\n"
 
-OP_HEADER, OP_FOOTER, OP_SCHEMA, OP_CHANNEL, OP_MESSAGE, OP_CHUNK = 0x01, 0x02, 0x03, 0x04, 0x05, 0x06
+OP_HEADER, OP_FOOTER, OP_SCHEMA, OP_CHANNEL, OP_MESSAGE, OP_CHUNK = (
+    0x01, 0x02, 0x03, 0x04, 0x05, 0x06)
 OP_MESSAGE_INDEX, OP_CHUNK_INDEX, OP_ATTACHMENT, OP_ATTACHMENT_INDEX = 0x07, 0x08, 0x09, 0x0A
 OP_STATISTICS, OP_METADATA, OP_METADATA_INDEX, OP_SUMMARY_OFFSET, OP_DATA_END = (
     0x0B, 0x0C, 0x0D, 0x0E, 0x0F)
@@ -508,7 +509,8 @@ def scan(path: str | os.PathLike, *, salvage_partial: bool = False) -> ScanResul
                         if dend - dpos != uncompressed_size:
                             raise ValueError("chunk size does not match its header")
                         staged = ScanResult(path)
-                        staged.schemas, staged.channels = dict(result.schemas), dict(result.channels)
+                        staged.schemas, staged.channels = (dict(result.schemas),
+                                                           dict(result.channels))
                         _parse_data_records(staged, data, dpos, dend, True)
                         result.schemas, result.channels = staged.schemas, staged.channels
                         result.messages.extend(staged.messages)
@@ -521,7 +523,8 @@ def scan(path: str | os.PathLike, *, salvage_partial: bool = False) -> ScanResul
                     elif opcode == OP_DATA_END:
                         seen_data_end = True
                 except (ValueError, struct.error, UnicodeDecodeError) as exc:
-                    result.problem = f"unreadable record (opcode 0x{opcode:02x}) at byte {pos}: {exc}"
+                    result.problem = (f"unreadable record (opcode 0x{opcode:02x}) "
+                                      f"at byte {pos}: {exc}")
                     break
                 except Exception as exc:  # decompression errors of the codecs
                     result.problem = f"unreadable chunk at byte {pos}: {exc}"

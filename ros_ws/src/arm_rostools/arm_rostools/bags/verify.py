@@ -126,7 +126,7 @@ def verify(path: str | os.PathLike, *, max_problems: int = 50) -> VerifyReport:
         for name in stats_topics:
             if name not in listed:
                 problem(f"topic '{name}' is in the MCAP files but not in metadata.yaml")
-        for entry, (f_path, st) in zip(meta.get("files") or [], bag.file_statistics()):
+        for entry, (_f_path, st) in zip(meta.get("files") or [], bag.file_statistics()):
             if int(entry["message_count"]) != st.message_count:
                 problem(f"metadata.yaml files entry {entry['path']} count "
                         f"{entry['message_count']} != MCAP statistics {st.message_count}")

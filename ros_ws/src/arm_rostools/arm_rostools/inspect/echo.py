@@ -155,7 +155,7 @@ def check_field(cls: type, path: list[str] | None, field: str) -> None:
     if not path:
         return
     value = cls()
-    for i, part in enumerate(path):
+    for _i, part in enumerate(path):
         if part.lstrip("-").isdigit():
             return  # an index: checked on each message (sequences are empty by default)
         select_field(value, [part], field=field)

@@ -28,7 +28,9 @@ if TYPE_CHECKING:
 
 def resolve_executable(name: str, package: str | None) -> tuple[str, str] | None:
     """``("function", "mod:func")`` for a console script, ``("path", file)`` for a file."""
-    norm = (lambda s: re.sub(r"[-_.]+", "_", s).lower())
+    def norm(s: str) -> str:
+        return re.sub(r"[-_.]+", "_", s).lower()
+
     try:
         eps = importlib.metadata.entry_points(group="console_scripts", name=name)
     except Exception:  # broken metadata of some distribution: fall back to files

@@ -106,8 +106,9 @@ class LaunchedGraph:
     def wait_for_topics(self, topics: Iterable[Any], timeout: float = 30.0,
                         require_subscribers: bool | None = None) -> None:
         """Wait until each topic has publishers (+ subscribers) and, if collected, the
-        collector's subscription is matched (or has already received a message); raise :class:`WaitTimeout` naming what is
-        missing, or :class:`GraphFailed` as soon as a node dies."""
+        collector's subscription is matched (or has already received a message); raise
+        :class:`WaitTimeout` naming what is missing, or :class:`GraphFailed` as soon as a
+        node dies."""
         default_subs = self.require_subscribers if require_subscribers is None \
             else require_subscribers
         pending = {t.name: t for t in map(_as_topic, topics)}
