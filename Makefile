@@ -18,17 +18,20 @@ setup: $(KERNELS)
 # pip --no-compile: no .pyc for the thousands of modules never imported (scipy, dask, ...);
 # Python writes those it imports, in the venv, the first time
 $(STAMP): requirements.txt constraints.txt $(wildcard ros_ws/src/*/setup.py)
-	@echo "make: setting up $(VENV) (first time on a fresh machine: about 35 s)"
+	@echo "make: setting up $(VENV) (first time on a fresh machine: about 15 s, then the kernels)"
 	@$(PYTHON) -m venv $(VENV)
-	@$(BIN)/pip install --disable-pip-version-check --no-compile -r requirements.txt \
-		-c constraints.txt > $(VENV)/pip.log 2>&1 || { cat $(VENV)/pip.log; exit 1; }
-	@$(BIN)/pip install --disable-pip-version-check --no-deps --no-build-isolation \
+	@# uv (pinned) installs the pinned wheels: seconds where pip took 35-95 s (docs/decisions.md)
+	@$(BIN)/pip install --disable-pip-version-check -c constraints.txt uv \
+		> $(VENV)/pip.log 2>&1 || { cat $(VENV)/pip.log; exit 1; }
+	@$(BIN)/uv pip install --python $(BIN)/python -r requirements.txt -c constraints.txt \
+		>> $(VENV)/pip.log 2>&1 || { cat $(VENV)/pip.log; exit 1; }
+	@$(BIN)/uv pip install --python $(BIN)/python --no-deps --no-build-isolation \
 		$(foreach p,$(PACKAGES),-e $(p)) >> $(VENV)/pip.log 2>&1 || { cat $(VENV)/pip.log; exit 1; }
 	@touch $@
 
 # numba kernels compiled once into the venv's cache (again whenever a kernel source changes)
 $(KERNELS): $(STAMP) $(KERNEL_SOURCES)
-	@echo "make: compiling the numba kernels (first time: about 40 s)"
+	@echo "make: compiling the numba kernels (first time: about 60 s)"
 	@$(BIN)/python -m arm_bringup.compile
 	@touch $@
 
@@ -43,8 +46,11 @@ run: $(KERNELS)
 	$(BIN)/arm run bags/liverpool_collective_sample.csv -o $$run && \
 	$(BIN)/arm study bounce $$run -o $$run/bounce
 
+# two pytest workers, each test file on one worker so its module fixtures are built once
+# (pytest-xdist; TEST_JOBS=1 runs in one process)
+TEST_JOBS ?= 2
 test: $(KERNELS)
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n $(TEST_JOBS) --dist loadfile
 
 # ruff over the sources, the tests and the benchmarks (rules: ruff.toml)
 lint: $(STAMP)
