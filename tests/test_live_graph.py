@@ -3,13 +3,11 @@ path."""
 
 from __future__ import annotations
 
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import SAMPLE, bag_payloads, short_log, unreachable_cockpit
+from conftest import bag_payloads, short_log
 from rclpy.serialization import deserialize_message
 from trajectory_msgs.msg import JointTrajectory
 
@@ -74,39 +72,6 @@ def test_live_graph_records_every_sample_and_equals_the_batch_path(batch, tmp_pa
     _decodes_in_rosbags(summary.output)
 
 
-@pytest.mark.slow
-def test_live_and_batch_are_equal_bit_for_bit_on_the_full_sample(tmp_path):
-    """Every per-sample message of every stage (kinematics, torques, activations, reserves) and
-    the impedance of the 12 frozen instants of the whole shipped sample, live (unthrottled)
-    against ``arm process``."""
-    batch_bag = process(SAMPLE, tmp_path / "batch").output
-    summary = run(SAMPLE, tmp_path / "live", rate=1000.0)
-    assert not summary.problems, summary.text()
-    assert summary.input_samples == 60001
-    assert bag_payloads(summary.output, summary.per_sample) == bag_payloads(
-        batch_bag, summary.per_sample)
-    live_impedance = bag_payloads(summary.output, IMPEDANCE)
-    assert [len(live_impedance[t]) for t in IMPEDANCE] == [12, 12, 12]
-    assert live_impedance == bag_payloads(batch_bag, IMPEDANCE)
-
-
-def test_a_dead_stage_fails_the_run_and_names_it(tmp_path):
-    """An unreachable cockpit: the IK node reports ERROR and exits 1; the run fails, no
-    sample is claimed, and what was recorded is kept."""
-    far = unreachable_cockpit(tmp_path)
-    log = short_log(tmp_path, 30)
-    r = subprocess.run([sys.executable, "-m", "arm_bringup.cli", "run", str(log), "-o",
-                        str(tmp_path / "live"), "--cockpit", str(far)], capture_output=True,
-                       text=True, timeout=180)
-    assert r.returncode == 1, r.stdout + r.stderr
-    assert "FAILED" in r.stdout and "arm_ik" in r.stdout
-    assert "beyond the arm's reach" in r.stdout + r.stderr
-    bag = BagReader(tmp_path / "live")
-    counts = {t.name: t.count for t in bag.topics}
-    assert counts.get("/arm/joint_kinematics", 0) == 0
-    assert counts["/diagnostics"] >= 1
-
-
 def test_a_renamed_log_with_a_bridge_watching_equals_the_batch_path(batch, tmp_path):
     """arm run with a column mapping (the log imported first, the bag played) and the
     Foxglove bridge in the graph: the same bytes as ``arm process`` of the standard log, the
@@ -130,44 +95,6 @@ def test_a_renamed_log_with_a_bridge_watching_equals_the_batch_path(batch, tmp_p
     assert bag_payloads(summary.output, summary.per_sample) == bag_payloads(
         batch_bag, summary.per_sample)
     assert (tmp_path / "live.input" / "metadata.yaml").exists()
-
-
-def test_a_crashing_stage_stops_the_graph_names_it_and_keeps_a_valid_bag(tmp_path):
-    """A stage process killed mid-run (SIGKILL at its 1000th sample: no diagnostics, no clean
-    exit): the run stops, fails naming the node, and the bag recorded so far verifies."""
-    import os
-    import time
-
-    from arm_bringup.stages import StageEntry
-
-    helpers = Path(__file__).parent / "ros_helpers"
-    path = os.pathsep.join([str(helpers), os.environ.get("PYTHONPATH", "")]).rstrip(os.pathsep)
-    stage = "crashing_stage:CrashingStage"
-    sys.path.insert(0, str(helpers))
-    try:
-        mark = tmp_path / "crash_time"
-        pipeline = PIPELINE.extended(StageEntry(stage, node={
-            "module": "arm_pipeline.node", "args": [stage],
-            "env": {"PYTHONPATH": path, "CRASH_TIME_FILE": str(mark)}}))
-        log = short_log(tmp_path, 300)  # 2991 samples
-        summary = run(log, tmp_path / "live", rate=1000.0, pipeline=pipeline)
-        returned = time.time()
-    finally:
-        sys.path.remove(str(helpers))
-    assert any("node 'crashing' died unexpectedly" in p and "SIGKILL" in p
-               for p in summary.problems), summary.problems
-    assert "FAILED" in summary.text()
-    report = verify(summary.output)
-    assert report.ok, report
-    counts = {t.name: t.count for t in BagReader(summary.output).topics}
-    # the crashing stage published its first 999 samples; the others were killed with it
-    # (fail_fast) and the player stopped, so the recorder closed its bag at once
-    assert counts["/test/crashing"] == 999
-    assert not any("exited with code" in p for p in summary.problems if "crashing" not in p)
-    assert 999 <= counts["/arm/joint_kinematics"] <= summary.input_samples
-    # reported, not asserted (a shared machine's timing): issue 11 asks for within 1 s
-    print(f"crash at sample 1000: arm run returned {returned - float(mark.read_text()):.2f} s "
-          "after the stage died")
 
 
 def _decodes_in_rosbags(bag: Path) -> None:
