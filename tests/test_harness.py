@@ -212,12 +212,19 @@ def test_a_node_dying_during_the_test_aborts_waits():
 
 @pytest.mark.ros
 def test_leaving_the_block_after_a_crash_raises():
+    from std_msgs.msg import String
+
     graph = Graph(name="dies-in-body", nodes=[
-        NodeSpec("crasher", script=str(HELPERS / "crasher.py"), parameters={"crash_after": 1.0}),
+        # crashes once the test body tells it to: a fixed delay raced start-up and discovery,
+        # and under load the crash came during the wait, before the block was entered
+        NodeSpec("crasher", script=str(HELPERS / "crasher.py"),
+                 parameters={"trigger_topic": "/test/crash", "crash_after": 0.0}),
     ])
     with pytest.raises(GraphFailed, match="crasher"):
         with launch_graph(graph, wait_for_topics=["/test/crasher"], timeout=60,
                           require_subscribers=False) as g:
+            trigger = g.collector.node.create_publisher(String, "/test/crash", 10)
+            g.collector.node.create_timer(0.05, lambda: trigger.publish(String(data="now")))
             while g.result is None:
                 g.run.wait(timeout=0.2)
     assert g.processes_alive() == []
