@@ -4,13 +4,10 @@ the 12 frozen instants (a file of its own, so that a test worker runs it beside 
 from __future__ import annotations
 
 import pytest
-from conftest import SAMPLE, bag_payloads
+from conftest import IMPEDANCE, SAMPLE, bag_payloads
 
 from arm_bringup.batch import process
 from arm_bringup.live import run
-
-#: Published at the frozen instants (every 5 s from 2.5 s), not per sample.
-IMPEDANCE = ["/arm/impedance/lever", "/arm/impedance/stiffness", "/arm/impedance/damping"]
 
 pytestmark = pytest.mark.ros
 

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import bag_payloads, short_log
+from conftest import IMPEDANCE, bag_payloads, short_log
 from rclpy.serialization import deserialize_message
 from trajectory_msgs.msg import JointTrajectory
 
@@ -15,9 +15,6 @@ from arm_bringup.batch import process
 from arm_bringup.live import run
 from arm_bringup.stages import PIPELINE
 from arm_rostools.bags import BagReader, verify
-
-#: Published at the frozen instants (every 5 s from 2.5 s), not per sample.
-IMPEDANCE = ["/arm/impedance/lever", "/arm/impedance/stiffness", "/arm/impedance/damping"]
 
 pytestmark = pytest.mark.ros
 

@@ -10,15 +10,13 @@ import sys
 from pathlib import Path
 
 import pytest
-from conftest import SAMPLE, bag_payloads, short_log
+from conftest import IMPEDANCE, SAMPLE, bag_payloads, short_log
 
 from arm_bringup import sweep
 from arm_bringup.batch import process
 
 PER_SAMPLE = ["/inceptor/collective", "/arm/joint_kinematics", "/arm/joint_torques",
               "/arm/muscle_activations"]
-IMPEDANCE = ["/arm/impedance/lever", "/arm/impedance/stiffness", "/arm/impedance/damping"]
-
 
 def copies(tmp_path: Path, source: Path, n: int) -> list[Path]:
     """``n`` copies of ``source`` in their own folders (the same file name: told apart by -k)."""
