@@ -6,8 +6,9 @@ the same run).
 
 Printed: the wall time of each (issue 21 asks for at most 30 s for the full one on 2 cores),
 their ratio, and the number of closed loops the sensitivity table analysed; and the coupled
-time simulation's simulated seconds per wall second (issue 21: 10 s of flight in at most
-10 s).
+time simulations' simulated seconds per wall second (issue 21: 10 s of flight in at most
+10 s), with the linear pilot and with the nonlinear arm. Both studies include the nonlinear
+arm's two coupled runs (``nonlinear.csv``).
 
 Run: ``.venv/bin/python bench/bench_bounce.py [--run RUN]`` (without ``--run`` the sample is
 processed first into a temporary folder, not timed).
@@ -30,6 +31,7 @@ def main() -> int:
     args = parser.parse_args()
     from arm_bringup.batch import process
     from arm_bringup.studies.bounce import compute, files, sensitivity
+    from arm_bringup.studies.bounce.nonlinear import nonlinear_coupled
     from arm_coupling.elements import Actuator, ForwardPath
     from arm_coupling.rotorcraft import load_rotorcraft
     from arm_impedance.reflex import ReflexGains
@@ -55,6 +57,13 @@ def main() -> int:
         flight = sum(float(c.t[-1]) for c in runs)
         print(f"  coupled simulation: {flight:.1f} s of flight ({len(runs)} runs, every lag on) "
               f"in {elapsed:.2f} s: {flight / elapsed:.1f} x real time")
+        start = time.perf_counter()
+        result = nonlinear_coupled(study)
+        elapsed = time.perf_counter() - start
+        flight = sum(float(c.nonlinear.t[-1]) for c in result.runs)
+        print(f"  with the nonlinear arm: {flight:.1f} s of flight ({len(result.runs)} runs at "
+              f"{result.t} s, every lag on) in {elapsed:.2f} s: {flight / elapsed:.1f} x real "
+              "time")
         base = timings["baseline (inflow on/off only)"][0]
         for name, (seconds, rows, instants) in timings.items():
             print(f"  {name:<28} {seconds:6.1f} s  ({rows} sensitivity rows over {instants} "

@@ -61,10 +61,9 @@ def test_below_g_crit_the_nonlinear_loop_follows_the_linear_one(setup):
 
 
 def test_past_g_crit_the_nonlinear_arm_grows_as_the_linear_loop_does(setup):
-    """Both histories' second halves, measured alike (a slow root at -0.01 1/s still
-    colours them, so the measured rate is below the bounce root's own 0.20 1/s in both): the
-    nonlinear arm's growth and frequency within 1 % of the linear loop's, the frequency within
-    1 % of the bounce root's."""
+    """Both histories' second halves, measured alike with the slow heave subsidence taken out
+    (a moving average over one bounce period): the linear loop's growth is its bounce root's
+    within 0.1 %, the nonlinear arm's within 1 %; the frequencies within 0.1 %."""
     arm, _, pilot, craft, g_crit = setup
     g = 1.1 * g_crit
     loop = BounceLoop(craft, pilot, path=PATH)
@@ -73,9 +72,51 @@ def test_past_g_crit_the_nonlinear_arm_grows_as_the_linear_loop_does(setup):
     nl = simulate_nonlinear(arm, craft, g, 12.0, 0.01, path=PATH)
     t, _, phi = simulate_linear(pilot, craft, g, 12.0, 0.01, path=PATH)
     late = nl.t > 6.0
-    sigma, omega = measured_oscillation(nl.t[late], nl.lever_angle[late]
-                                        / np.abs(nl.lever_angle[late]).max())
-    sigma_lin, omega_lin = measured_oscillation(t[late], phi[late] / np.abs(phi[late]).max())
-    assert sigma > 0 and sigma == pytest.approx(sigma_lin, rel=0.01)
-    assert omega == pytest.approx(omega_lin, rel=0.01)
-    assert omega == pytest.approx(abs(root.imag), rel=0.01)
+    period = 2 * np.pi / abs(root.imag)
+    sigma, omega = measured_oscillation(nl.t[late], nl.lever_angle[late], period)
+    sigma_lin, omega_lin = measured_oscillation(t[late], phi[late], period)
+    assert sigma_lin == pytest.approx(root.real, rel=1e-3)
+    assert omega_lin == pytest.approx(abs(root.imag), rel=1e-3)
+    assert sigma == pytest.approx(root.real, rel=0.01)
+    assert omega == pytest.approx(abs(root.imag), rel=1e-3)
+
+
+def test_the_study_s_nonlinear_runs_are_the_library_s(setup, tmp_path):
+    """``nonlinear_coupled`` on a run of the sample's first 30 s (instants 2.5 ... 27.5 s):
+    it takes the reference instant or, when the arm is not stable there with the full
+    stiffness, the stable instant nearest it; its runs match the eigenvalues as above and its
+    files carry the same numbers."""
+    import csv
+
+    from conftest import short_log
+
+    from arm_bringup.batch import process
+    from arm_bringup.studies.bounce import compute
+    from arm_bringup.studies.bounce.files import write_study
+    from arm_bringup.studies.bounce.nonlinear import nonlinear_coupled
+
+    _, _, pilot, craft, g_crit = setup
+    run = process(short_log(tmp_path, 2800), tmp_path / "run").output
+    study = compute.run_study([run], craft, loop_path=PATH)
+    assert [round(i.t, 1) for i in study.runs[0].instants] == [2.5, 7.5, 12.5, 17.5, 22.5, 27.5]
+    assert round(compute.reference_instant(study)[1].t, 1) != 27.5
+    result = nonlinear_coupled(study)
+    assert result.t == pytest.approx(27.5) and result.note == ""
+    # the run's instant is the IK reference's: the same linear loop
+    assert result.critical_gearing == pytest.approx(g_crit, rel=1e-6)
+    assert [c.factor for c in result.runs] == [0.9, 1.1]
+    for c in result.runs:
+        assert c.measured_linear[0] == pytest.approx(c.root.real, rel=1e-3)
+        assert c.measured_nonlinear[0] == pytest.approx(c.root.real, rel=0.01)
+        assert c.measured_nonlinear[1] == pytest.approx(c.root.imag, rel=1e-3)
+        assert c.deviation < 0.01
+    assert result.runs[0].root.real < 0 < result.runs[1].root.real
+    paths = write_study(study, tmp_path / "out")
+    assert {p.name for p in paths} >= {"nonlinear.csv", "nonlinear_modes.csv", "nonlinear.png"}
+    modes = list(csv.DictReader(open(tmp_path / "out" / "nonlinear_modes.csv")))
+    assert [float(r["nonlinear_measured_real_per_s"]) for r in modes] == pytest.approx(
+        [c.measured_nonlinear[0] for c in result.runs], rel=1e-12)
+    history = list(csv.DictReader(open(tmp_path / "out" / "nonlinear.csv")))
+    assert len(history) == result.runs[0].nonlinear.t.size
+    assert [float(r["nonlinear_lever_angle_rad_at_1.1_gcrit"]) for r in history] == \
+        pytest.approx(result.runs[1].nonlinear.lever_angle, rel=1e-12, abs=1e-300)

@@ -113,6 +113,11 @@ def test_the_tables_agree_with_the_loop_recomputed_from_them(study, tmp_path):
     # the run's own rows, for its report
     assert (bounce_csv(study.runs[0].path)).read_text() == \
         (tmp_path / "bounce.csv").read_text()
+    # neither instant's arm is stable with the full stiffness: no nonlinear run, a note says so
+    nonlinear = list(csv.DictReader(open(tmp_path / "nonlinear_modes.csv")))
+    assert len(nonlinear) == 1 and nonlinear[0]["gearing"] == ""
+    assert "falls away from its posture" in nonlinear[0]["note"]
+    assert not (tmp_path / "nonlinear.png").exists()
 
 
 def test_a_run_recomputed_with_other_settings_is_refused(run_dir, tmp_path):

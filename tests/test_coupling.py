@@ -219,6 +219,21 @@ def test_past_critical_a_generic_disturbance_grows_at_the_bounce_rate(bo105):
     assert omega == pytest.approx(abs(lam.imag), rel=0.01)
 
 
+@pytest.mark.parametrize("sigma", [-0.23, 0.2])
+def test_one_period_of_moving_average_takes_a_slow_mode_out_of_the_measurement(sigma):
+    """e^(σt) sin(ωt) on a slow mode 3 e^(-0.03 t) ten times its size: measured plainly, the
+    peaks follow the slow mode (σ off by far more than 1 %); with the period's moving average
+    taken out, σ within 1 % and ω within 0.1 % of the analytic values."""
+    omega = 10.0
+    t = np.arange(0.0, 6.0, 2e-3)
+    y = np.exp(sigma * t) * np.sin(omega * t) + 3.0 * np.exp(-0.03 * t)
+    plain = measured_oscillation(t, y)
+    assert abs(plain[0] - sigma) > 0.1
+    measured = measured_oscillation(t, y, 2 * np.pi / omega)
+    assert measured[0] == pytest.approx(sigma, rel=0.01)
+    assert measured[1] == pytest.approx(omega, rel=1e-3)
+
+
 def test_analyse_reports_a_consistent_bounce_mode(bo105):
     result = analyse(bo105, MAYO_SHAPE, 0.5)
     assert result.margin == pytest.approx(result.critical_gearing / 0.5)

@@ -300,16 +300,31 @@ def margins(loop: BounceLoop, nominal_gearing: float, critical_gearing: float | 
                    heave, closed, (closed - heave) / heave)
 
 
-def measured_oscillation(t: ArrayLike, y: ArrayLike) -> tuple[float, float]:
+def measured_oscillation(t: ArrayLike, y: ArrayLike, period: float | None = None
+                         ) -> tuple[float, float]:
     """(σ [1/s], ω [rad/s]) of a decaying or growing oscillation y(t), measured as an analyst
     would from a time history: σ the slope of a least-squares line through the log of its
     successive peaks (each refined by a parabola through three samples), ω from their mean
     spacing.
 
+    With ``period`` [s] (about the oscillation's), a centred moving average over one period
+    is taken out first, and half a period at each end dropped: a slow mode beside the
+    oscillation (a heave subsidence) then no longer lifts its peaks. Without it, such a mode
+    colours σ.
+
+    Args:
+        t: Uniform times [s] (n,).
+        y: The history (n,), any unit.
+        period: The averaging window [s], or None.
+
     Raises:
         CouplingError: Fewer than four positive peaks.
     """
     t_arr, y_arr = np.asarray(t, dtype=float), np.asarray(y, dtype=float)
+    if period is not None:
+        half = max(1, int(round(0.5 * period / (t_arr[1] - t_arr[0]))))
+        trend = np.convolve(y_arr, np.full(2 * half + 1, 1.0 / (2 * half + 1)), mode="valid")
+        t_arr, y_arr = t_arr[half:-half], y_arr[half:-half] - trend
     i = np.flatnonzero((y_arr[1:-1] > y_arr[:-2]) & (y_arr[1:-1] >= y_arr[2:])) + 1
     y0, y1, y2 = y_arr[i - 1], y_arr[i], y_arr[i + 1]
     shift = 0.5 * (y0 - y2) / (y0 - 2 * y1 + y2)

@@ -132,9 +132,12 @@ def register(subparsers) -> None:
                     "RUN_OR_LOG is a run (bag directory), a folder of runs (an arm process "
                     "sweep: TLAM levels and body types side by side) or a log, processed first "
                     "into DIR/runs for --preset x --tlam. Writes bounce.csv, summary.csv, "
-                    "pilots.csv, root_locus.csv, frequency_response.csv and three PNGs into "
-                    "DIR, and each run's rows "
-                    "into <run>/bounce/ for its report.")
+                    "pilots.csv, root_locus.csv, frequency_response.csv, sensitivity.csv (every "
+                    "pilot variant with every combination of the loop's elements), coupled.csv "
+                    "and coupled_modes.csv (the linear pilot in time at 0.9 and 1.1 G_crit), "
+                    "nonlinear.csv and nonlinear_modes.csv (the nonlinear arm in the loop) and "
+                    "their PNGs into DIR, and each run's rows into <run>/bounce/ for its "
+                    "report.")
     bo.add_argument("input", type=Path, metavar="RUN_OR_LOG",
                     help="a run, a folder of runs, or a CSV/.mat log or input bag")
     bo.add_argument("-o", "--output", type=Path, required=True, metavar="DIR",
@@ -334,9 +337,11 @@ def cmd_bounce(args: argparse.Namespace) -> int:
     runs = _bounce_runs(args)
     study = compute.run_study(runs, rotorcraft, gearing, top, pilots, args.inflow, path, reflex)
     table = files.study_sensitivity(study)
-    paths = files.write_study(study, args.output, table)
+    nonlinear = files.nonlinear_coupled(study)
+    paths = files.write_study(study, args.output, table, nonlinear)
     print(files.format_table(study))
     print(files.format_sensitivity(table))
+    print(files.format_nonlinear(nonlinear))
     print(f"wrote {', '.join(p.name for p in paths)} to {args.output}")
     # existing reports show the study from now on: each run's, and a sweep folder's page
     for run in study.runs:

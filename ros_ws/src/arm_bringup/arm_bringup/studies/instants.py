@@ -6,9 +6,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 from arm_impedance.stage import ImpedanceStage
 from arm_pipeline import topics as T
-from arm_pipeline.codecs import wire
+from arm_pipeline.codecs import dynamics as joint_state
+from arm_pipeline.codecs import kinematics, wire
 from arm_rostools.bags import BagReader
 
 from ..stages import PIPELINE, settings
@@ -115,3 +118,11 @@ def impedance_stage(meta: dict[str, str], level: float,
     run_settings = settings(meta["preset"], meta["cockpit"], tlam_level=level, every_samples=1,
                             srs_gamma=short_range)
     return entry.build(run_settings)
+
+
+def instant_posture(stage: ImpedanceStage, kinematics_msg: bytes, activations_msg: bytes
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """An instant's joint angles q [rad] (7,) and activations a [-] (25,), decoded from its
+    recorded kinematics and activations payloads (:func:`recorded_instants`)."""
+    q = kinematics.decode_arm(kinematics_msg, stage.joints).q
+    return q, joint_state.decode(activations_msg, T.MUSCLE_ACTIVATIONS).position

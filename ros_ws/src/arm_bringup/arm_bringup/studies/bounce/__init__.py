@@ -34,7 +34,9 @@ Input: a run (a bag directory of ``arm run`` / ``arm process``) or a sweep's out
 sweep is orchestration, above this layer). Output in ``DIR``: ``bounce.csv`` (one row per
 run and instant), ``summary.csv`` (per run), ``pilots.csv`` (the pilot models),
 ``root_locus.csv``, ``frequency_response.csv``, ``sensitivity.csv``, ``coupled.csv``,
-``coupled_modes.csv`` and the figures ``root_locus.png``, ``critical_gearing.png``,
-``feedthrough.png``, ``coupled.png``; and for each run ``<bag>/bounce/bounce.csv``,
+``coupled_modes.csv``, ``nonlinear.csv``, ``nonlinear_modes.csv`` and the figures
+``root_locus.png``, ``critical_gearing.png``, ``feedthrough.png``, ``coupled.png``,
+``nonlinear.png`` (when an instant's arm is stable with the full stiffness: :mod:`.nonlinear`);
+and for each run ``<bag>/bounce/bounce.csv``,
 which the run's report (``arm report``) shows.
 """

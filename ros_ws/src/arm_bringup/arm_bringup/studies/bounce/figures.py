@@ -11,6 +11,7 @@ from arm_coupling.loop import BounceLoop
 
 from ..results import figure
 from .compute import FREQUENCIES, G0, MAYO_MESOMORPH, Study, reference_instant
+from .nonlinear import GUST_MPS as GUST
 
 
 def root_locus_figure(study: Study, gearings: np.ndarray, loci: dict[str, np.ndarray]):
@@ -136,5 +137,35 @@ def coupled_figure(study, runs):
         a.grid(True, alpha=0.3)
     fig.suptitle(f"The arm and the {study.rotorcraft.name} coupled in time "
                  f"(loop elements: {study.elements})", fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def nonlinear_figure(study, result):
+    """The nonlinear arm in the loop (:func:`.nonlinear.nonlinear_coupled`): the lever angle
+    [deg] and the heave velocity [m/s] of the nonlinear arm (solid) and of its linearisation
+    (dashed) after a small heave gust, below and past the linear loop's G_crit."""
+    fig = figure(9.0, 5.0)
+    ax, ax2 = fig.subplots(2, 1, sharex=True)
+    for c in result.runs:
+        t = c.nonlinear.t
+        line, = ax.plot(t, np.degrees(c.nonlinear.lever_angle), lw=0.8,
+                        label=f"G = {c.gearing:.3g} ({c.factor:g} G_crit), nonlinear arm: "
+                        f"measured {c.measured_nonlinear[0]:+.3g} ± "
+                        f"{c.measured_nonlinear[1]:.3g}i 1/s")
+        ax.plot(t, np.degrees(c.linear_lever_angle), "--", lw=0.8, color=line.get_color(),
+                label=f"its linearisation: measured {c.measured_linear[0]:+.3g} ± "
+                f"{c.measured_linear[1]:.3g}i (root {c.root.real:+.3g} ± {c.root.imag:.3g}i)")
+        ax2.plot(t, c.nonlinear.heave_velocity, lw=0.8, color=line.get_color())
+        ax2.plot(t, c.linear_heave_velocity, "--", lw=0.8, color=line.get_color())
+    ax.set_ylabel("lever angle [deg]")
+    ax2.set_ylabel("heave velocity w [m/s]")
+    ax2.set_xlabel(f"time after a {GUST:g} m/s heave gust [s]")
+    ax.legend(fontsize=6)
+    for a in (ax, ax2):
+        a.grid(True, alpha=0.3)
+    fig.suptitle(f"The nonlinear arm ({result.run}, t = {result.t:.1f} s, frozen activations) "
+                 f"and the {study.rotorcraft.name}\nloop elements: {study.elements}",
+                 fontsize=9)
     fig.tight_layout()
     return fig

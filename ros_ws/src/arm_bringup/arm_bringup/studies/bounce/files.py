@@ -31,8 +31,10 @@ from .figures import (
     coupled_figure,
     critical_gearing_figure,
     feedthrough_figure,
+    nonlinear_figure,
     root_locus_figure,
 )
+from .nonlinear import NonlinearStudy, nonlinear_coupled
 from .sensitivity import Row, spread
 from .sensitivity import sensitivity as study_sensitivity
 
@@ -181,6 +183,64 @@ COUPLED_COLUMNS = ("factor_of_gcrit", "gearing", "root_real_per_s", "root_imag_r
                    "measured_real_per_s", "measured_imag_rad_per_s", "real_relative_error",
                    "imag_relative_error")
 
+#: Columns of ``nonlinear_modes.csv``: per gearing, the nonlinear arm's and its
+#: linearisation's histories measured alike, the linear loop's bounce root, and their largest
+#: difference (:func:`.nonlinear.nonlinear_coupled`).
+NONLINEAR_COLUMNS = ("run", "t_s", "factor_of_gcrit", "gearing", "root_real_per_s",
+                     "root_imag_rad_per_s", "nonlinear_measured_real_per_s",
+                     "nonlinear_measured_imag_rad_per_s", "linear_measured_real_per_s",
+                     "linear_measured_imag_rad_per_s", "max_deviation_of_lever_angle",
+                     "loop_elements", "note")
+
+
+def nonlinear_rows(result: NonlinearStudy, elements: str) -> list[list[str]]:
+    """:data:`NONLINEAR_COLUMNS`; one row with the note and no numbers when there are no
+    runs."""
+    if not result.runs:
+        return [[result.run, _num(result.t), "", "", "", "", "", "", "", "", "", elements,
+                 result.note]]
+    return [[result.run, _num(result.t), _num(c.factor), _num(c.gearing), _num(c.root.real),
+             _num(c.root.imag), _num(c.measured_nonlinear[0]), _num(c.measured_nonlinear[1]),
+             _num(c.measured_linear[0]), _num(c.measured_linear[1]), _num(c.deviation),
+             elements, ""] for c in result.runs]
+
+
+def format_nonlinear(result: NonlinearStudy) -> str:
+    """The nonlinear arm's coupled runs, one line each, or the note."""
+    if not result.runs:
+        return f"the nonlinear arm in the loop: none ({result.note})"
+    lines = [f"the nonlinear arm in the loop ({result.run} at {result.t:.1f} s, frozen "
+             f"activations; its linearisation's G_crit {result.critical_gearing:.4g}), "
+             "measured on the lever angle beside the linear loop's bounce root:"]
+    for c in result.runs:
+        lines.append(f"  {c.factor:g} G_crit: nonlinear {c.measured_nonlinear[0]:+.4f} ± "
+                     f"{c.measured_nonlinear[1]:.4f}i, root {c.root.real:+.4f} ± "
+                     f"{c.root.imag:.4f}i 1/s; largest difference from the linear history "
+                     f"{100 * c.deviation:.2g} % of its peak")
+    return "\n".join(lines)
+
+
+def _write_nonlinear(study: Study, out: Path, result: NonlinearStudy) -> list[Path]:
+    """``nonlinear.csv`` (the histories), ``nonlinear_modes.csv`` and, with runs,
+    ``nonlinear.png``."""
+    paths = [out / "nonlinear.csv", out / "nonlinear_modes.csv"]
+    header = ["t_s"] + [f"{name}_at_{c.factor:g}_gcrit" for c in result.runs
+                        for name in ("nonlinear_heave_velocity_mps", "nonlinear_lever_angle_rad",
+                                     "linear_heave_velocity_mps", "linear_lever_angle_rad")]
+    rows = [[_num(float(ti))] + [_num(float(v)) for c in result.runs
+                                 for v in (c.nonlinear.heave_velocity[n],
+                                           c.nonlinear.lever_angle[n],
+                                           c.linear_heave_velocity[n], c.linear_lever_angle[n])]
+            for n, ti in enumerate(result.runs[0].nonlinear.t)] if result.runs else []
+    write_text_atomic(paths[0], rows_text(header, rows))
+    write_text_atomic(paths[1], rows_text(NONLINEAR_COLUMNS, nonlinear_rows(result,
+                                                                            study.elements)))
+    if result.runs:
+        paths.append(out / "nonlinear.png")
+        write_bytes_atomic(paths[2], png(nonlinear_figure(study, result)))
+    return paths
+
+
 #: Columns of ``sensitivity.csv`` (:mod:`.sensitivity`).
 SENSITIVITY_COLUMNS = ("run", "pilot", "inflow", "delay_s", "actuator", "instants",
                        "pilot_stable_instants", "critical_gearing_median",
@@ -221,11 +281,12 @@ def format_sensitivity(rows: list[Row]) -> str:
     return "\n".join(lines)
 
 
-def write_study(study: Study, out: str | Path, sensitivity: list[Row] | None = None
-                ) -> list[Path]:
+def write_study(study: Study, out: str | Path, sensitivity: list[Row] | None = None,
+                nonlinear: NonlinearStudy | None = None) -> list[Path]:
     """CSV and PNG files into ``out``; each run's own rows into ``<bag>/bounce/bounce.csv``
-    (``sensitivity``: the study's :func:`.sensitivity.sensitivity` rows, computed here when
-    not given). Returns the paths written into ``out``."""
+    (``sensitivity``: the study's :func:`.sensitivity.sensitivity` rows, ``nonlinear``: its
+    :func:`.nonlinear.nonlinear_coupled` runs, each computed here when not given). Returns
+    the paths written into ``out``."""
     out = Path(out)
     all_rows = [row for run in study.runs for row in instant_rows(run, study)]
     paths = [out / BOUNCE_CSV, out / "summary.csv", out / "pilots.csv", out / "root_locus.csv",
@@ -268,6 +329,8 @@ def write_study(study: Study, out: str | Path, sensitivity: list[Row] | None = N
     if sensitivity is None:
         sensitivity = study_sensitivity(study)
     write_text_atomic(paths[8], rows_text(SENSITIVITY_COLUMNS, sensitivity_rows(sensitivity)))
+    paths += _write_nonlinear(study, out, nonlinear_coupled(study) if nonlinear is None
+                              else nonlinear)
     for run in study.runs:
         write_text_atomic(bounce_csv(run.path),
                           rows_text(INSTANT_COLUMNS, instant_rows(run, study)))

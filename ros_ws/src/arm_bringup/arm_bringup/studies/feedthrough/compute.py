@@ -15,12 +15,9 @@ from arm_impedance.constrained import ConstrainedLever, constrained_lever
 from arm_impedance.feedthrough import Feedthrough, feedthrough
 from arm_impedance.linearisation import linearise
 from arm_impedance.variants import variants
-from arm_pipeline import topics as T
-from arm_pipeline.codecs import dynamics as joint_state
-from arm_pipeline.codecs import kinematics
 
 from ..errors import StudyError
-from ..instants import impedance_stage, recorded_instants, tlam_level
+from ..instants import impedance_stage, instant_posture, recorded_instants, tlam_level
 
 G = 9.81
 #: Defaults: the sine frequencies [Hz], the amplitude [g] and each run's duration [s].
@@ -84,9 +81,8 @@ def _instant(path: Path, time_s: float | None):
             raise StudyError(f"{path}: no recorded instant at {time_s:g} s (the instants: "
                              + ", ".join(f"{s:g}" for s in stamps) + " s)")
     _, kin, act, _ = instants[pick]
-    k = kinematics.decode_arm(kin, stage.joints)
-    a = joint_state.decode(act, T.MUSCLE_ACTIVATIONS).position
-    return stage, float(stamps[pick]), k.q, a
+    q, a = instant_posture(stage, kin, act)
+    return stage, float(stamps[pick]), q, a
 
 
 def run_study(path: Path, time_s: float | None = None, amplitude_g: float = AMPLITUDE_G,
