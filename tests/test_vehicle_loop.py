@@ -73,11 +73,12 @@ def test_the_topic_loop_carries_the_batch_simulation_sample_by_sample(bo105, mon
 def test_the_recorded_bag_equals_the_batch_simulation(bo105, monkeypatch, tmp_path):
     """The project's recorder beside the two nodes: the bag holds every sample of both topics
     and of /clock, and its lever angles and accelerations, read back, are the batch's."""
-    from geometry_msgs.msg import AccelStamped
-    from rclpy.serialization import deserialize_message
-    from sensor_msgs.msg import JointState
-
-    from arm_bringup.vehicle_loop import ACCELERATION_TOPIC, LEVER_TOPIC, run_topic_loop
+    from arm_bringup.vehicle_loop import (
+        ACCELERATION_TOPIC,
+        LEVER_TOPIC,
+        read_loop_bag,
+        run_topic_loop,
+    )
     from arm_rostools.bags import BagReader
     from arm_rostools.ros_env import DomainLease, ros_environment
 
@@ -91,9 +92,80 @@ def test_the_recorded_bag_equals_the_batch_simulation(bo105, monkeypatch, tmp_pa
     reader = BagReader(tmp_path / "bag")
     counts = {t.name: t.count for t in reader.topics}
     assert counts == {LEVER_TOPIC: samples, ACCELERATION_TOPIC: samples, "/clock": samples}
-    phi = [deserialize_message(m.data, JointState).position[0]
-           for m in reader.messages([LEVER_TOPIC])]
-    acc = [deserialize_message(m.data, AccelStamped).accel.linear.z
-           for m in reader.messages([ACCELERATION_TOPIC])]
+    record = read_loop_bag(tmp_path / "bag")
     batch_phi, batch_acc = loop.batch(samples, 0.01)
-    assert np.array_equal(phi, batch_phi) and np.array_equal(acc, batch_acc)
+    assert np.array_equal(record.lever_angle, batch_phi)
+    assert np.array_equal(record.acceleration, batch_acc)
+    assert np.array_equal(record.stamps_ns, np.arange(samples) * 1_000_000)
+
+
+@pytest.fixture(scope="module")
+def short_run(tmp_path_factory):
+    """A run of the sample's first 3 s (one instant, 2.5 s), arm process."""
+    from conftest import short_log
+
+    from arm_bringup.batch import process
+
+    tmp = tmp_path_factory.mktemp("loop_run")
+    return process(short_log(tmp, 300), tmp / "run").output
+
+
+@pytest.mark.ros
+@pytest.mark.integration
+def test_arm_vehicle_loop_records_the_batch_simulation_of_a_run_s_instant(short_run, tmp_path,
+                                                                         monkeypatch, capsys):
+    """``arm vehicle-loop RUN --factor 1.1``: the run's arm at 2.5 s closed over topics past
+    its critical gearing; the bag it records is the batch simulation of the same loop, with
+    the settings in its metadata, and the command says so."""
+    from arm_bringup.cli.main import main
+    from arm_bringup.studies.bounce.compute import instant_pilot
+    from arm_bringup.vehicle_loop import read_loop_bag
+    from arm_rostools.bags import BagReader
+    from arm_rostools.ros_env import DomainLease
+
+    for key in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_STATIC_PEERS"):
+        monkeypatch.delenv(key, raising=False)  # the command sets them in its own process
+    bag = tmp_path / "loop"
+    with DomainLease() as lease:
+        code = main(["vehicle-loop", str(short_run), "-o", str(bag), "--factor", "1.1",
+                     "--seconds", "0.4", "--rate", "inf", "--delay", "0.01", "--actuator",
+                     "10,0.7", "--domain-id", str(lease.domain_id)])
+    out = capsys.readouterr().out
+    assert code == 0, out
+    assert f"ROS_DOMAIN_ID={lease.domain_id}" in out
+    assert "the bag equals the batch simulation sample by sample" in out
+    t, pilot = instant_pilot(short_run)
+    assert t == pytest.approx(2.5)
+    craft = load_rotorcraft("bo105")
+    g = 1.1 * BounceLoop(craft, pilot, path=PATH).critical_gearing()
+    meta = BagReader(bag).custom_metadata
+    assert float(meta["gearing"]) == pytest.approx(g, rel=1e-12)
+    assert meta["loop_elements"] == \
+        "quasi-steady inflow; delay 10 ms (Padé 6), actuator 10 Hz ζ 0.7"
+    phi, acc = DiscreteLoop(craft, pilot, float(meta["gearing"]), 1e-3,
+                            path=PATH).batch(400, 0.01)
+    record = read_loop_bag(bag)
+    assert np.array_equal(record.lever_angle, phi) and np.array_equal(record.acceleration, acc)
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--instant", "3"], "no recorded instant at 3 s"),
+    (["--rate", "0"], "must be positive"),
+    (["--seconds", "-1"], "must be positive"),
+    (["--gearing", "1", "--factor", "1.1"], "not allowed with argument"),
+    (["--actuator", "10,-1"], "give two positive numbers"),
+    (["--domain-id", "300"], "must lie in 0 ... 232"),
+])
+@pytest.mark.integration
+def test_arm_vehicle_loop_refuses_bad_input_in_one_line(short_run, tmp_path, capsys, argv,
+                                                        message):
+    from arm_bringup.cli.main import main
+
+    bag = tmp_path / "loop"
+    try:
+        code = main(["vehicle-loop", str(short_run), "-o", str(bag), *argv])
+    except SystemExit as exc:
+        code = exc.code
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and message in err
+    assert not bag.exists()

@@ -25,6 +25,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -122,15 +123,46 @@ def _nodes(loop: DiscreteLoop, samples: int, gust: float, rate: float, context):
     return VehicleNode(), PilotNode(), record
 
 
+def read_loop_bag(bag: str | Path) -> LoopRecord:
+    """The lever angles, accelerations and their header stamps a recorded loop holds, in
+    order (the stamps are the lever messages').
+
+    Raises:
+        BagError: Not a readable bag.
+        ValueError: The two topics do not hold the same stamps.
+    """
+    from geometry_msgs.msg import AccelStamped
+    from rclpy.serialization import deserialize_message
+    from sensor_msgs.msg import JointState
+
+    from arm_rostools.bags import BagReader
+
+    reader = BagReader(bag)
+    lever = [deserialize_message(m.data, JointState) for m in reader.messages([LEVER_TOPIC])]
+    acc = [deserialize_message(m.data, AccelStamped)
+           for m in reader.messages([ACCELERATION_TOPIC])]
+
+    def ns(stamp) -> int:
+        return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+    stamps = np.array([ns(m.header.stamp) for m in lever], dtype=np.int64)
+    if not np.array_equal(stamps, [ns(m.header.stamp) for m in acc]):
+        raise ValueError(f"{bag}: {LEVER_TOPIC} and {ACCELERATION_TOPIC} hold different "
+                         "stamps")
+    return LoopRecord(np.array([m.position[0] for m in lever]),
+                      np.array([m.accel.linear.z for m in acc]), stamps)
+
+
 def run_topic_loop(loop: DiscreteLoop, samples: int, gust: float = 0.01, *,
                    domain_id: int, rate: float = math.inf, timeout_s: float = 60.0,
-                   bag: str | None = None) -> LoopRecord:
+                   bag: str | None = None, metadata: dict[str, str] | None = None
+                   ) -> LoopRecord:
     """Close ``loop`` over topics for ``samples`` samples in ``domain_id``, both nodes spun by
     one executor in this process, in their own rclpy context; the record of what they
     published. With ``bag``, the project's recorder (:mod:`arm_rostools.record`) records the
-    loop's two topics and ``/clock`` there, from the first sample on. The caller sets the
-    process's discovery (localhost, as every graph of the project:
-    :func:`arm_rostools.ros_env.ros_environment`).
+    loop's two topics and ``/clock`` there, from the first sample on, with ``metadata`` as the
+    bag's custom metadata. The caller sets the process's discovery (localhost, as every graph
+    of the project: :func:`arm_rostools.ros_env.ros_environment`).
 
     Raises:
         TimeoutError: The nodes (and the recorder) did not discover each other, or the loop
@@ -155,7 +187,8 @@ def run_topic_loop(loop: DiscreteLoop, samples: int, gust: float = 0.01, *,
             from arm_rostools.record.node import Recorder
 
             recorder = Recorder(bag, topics=[LEVER_TOPIC, ACCELERATION_TOPIC, "/clock"],
-                                context=ctx, discovery_interval_s=0.02)
+                                context=ctx, discovery_interval_s=0.02,
+                                custom_metadata=metadata)
             thread = threading.Thread(target=recorder.run, name="loop-recorder", daemon=True)
             thread.start()
             readers = 2

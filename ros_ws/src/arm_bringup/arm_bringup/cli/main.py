@@ -27,6 +27,7 @@ from . import process as cli_process
 from . import report as cli_report
 from . import run as cli_run
 from . import study as cli_study
+from . import vehicle_loop as cli_vehicle_loop
 
 #: Exit code for bad input (as argparse uses for bad arguments).
 EXIT_BAD_INPUT = 2
@@ -58,6 +59,7 @@ def build_parser() -> argparse.ArgumentParser:
                                 parser_class=_Parser)
     cli_model.register(sub)
     cli_study.register(sub)
+    cli_vehicle_loop.register(sub)
     cli_process.register(sub)
     cli_report.register(sub)
     cli_record.register(sub)

@@ -126,18 +126,10 @@ def analyse_run(path: Path, rotorcraft: HoverRotorcraft, nominal_gearing: float 
     level = tlam_level(path, meta)
     stage = impedance_stage(meta, level, srs_gamma(path, meta))
     out = []
-    for stamp, kin, act, lever in instants:
-        produced = stage.offer(T.JOINT_KINEMATICS, kin) + stage.offer(T.MUSCLE_ACTIVATIONS, act)
-        recomputed = next((d for topic, d in produced if topic == T.IMPEDANCE_LEVER), None)
-        if recomputed != lever:
-            raise BounceStudyError(
-                f"{path}: the impedance rebuilt at {stamp * 1e-9:.3f} s differs from the "
-                "recorded one (another model version or other settings than the metadata's)")
-        result = stage.last_result
-        ft = feedthrough(stage.model, result.impedance, hardware=stage.hardware)
-        t = stamp * 1e-9
-        arm = second_order(f"arm t={t:.1f} s", ft.acceleration_gain, ft.inertia, ft.damping,
-                           ft.stiffness, f"{path.name} at {t:.3f} s")
+    for instant in instants:
+        result, ft = _rebuilt(stage, path, instant)
+        t = instant[0] * 1e-9
+        arm = _arm_pilot(path, t, ft)
         mayo = MAYO_MESOMORPH.scaled(ft.static_gain, name=f"{MAYO_MESOMORPH.name} at the arm's "
                                      f"static gain, t={t:.1f} s")
         with_arm = analyse(rotorcraft, arm, nominal_gearing, max_gearing, inflow, loop_path)
@@ -151,6 +143,57 @@ def analyse_run(path: Path, rotorcraft: HoverRotorcraft, nominal_gearing: float 
     label = meta["preset"] + (f", TLAM {level:g}" if level else ", relaxed") + (
         f", SRS gamma {gamma:g}" if gamma else "")
     return RunBounce(path, label, meta["preset"], meta["cockpit"], level, out)
+
+
+def _rebuilt(stage, path: Path, instant: tuple[int, bytes, bytes, bytes]):
+    """The stage's result and the feedthrough at one recorded instant (stamp, kinematics,
+    activations, lever payloads), its lever message checked against the recorded bytes.
+
+    Raises:
+        BounceStudyError: The rebuilt lever message differs from the recorded one.
+    """
+    stamp, kin, act, lever = instant
+    produced = stage.offer(T.JOINT_KINEMATICS, kin) + stage.offer(T.MUSCLE_ACTIVATIONS, act)
+    recomputed = next((d for topic, d in produced if topic == T.IMPEDANCE_LEVER), None)
+    if recomputed != lever:
+        raise BounceStudyError(
+            f"{path}: the impedance rebuilt at {stamp * 1e-9:.3f} s differs from the "
+            "recorded one (another model version or other settings than the metadata's)")
+    result = stage.last_result
+    return result, feedthrough(stage.model, result.impedance, hardware=stage.hardware)
+
+
+def _arm_pilot(path: Path, t: float, ft: Feedthrough) -> PassivePilot:
+    """The arm at one instant as the study's pilot: b/(m s² + r s + k) of its feedthrough."""
+    return second_order(f"arm t={t:.1f} s", ft.acceleration_gain, ft.inertia, ft.damping,
+                        ft.stiffness, f"{path.name} at {t:.3f} s")
+
+
+def instant_pilot(path: Path, time_s: float | None = None) -> tuple[float, PassivePilot]:
+    """(t [s], the arm as a pilot) at one recorded instant of the run at ``path``: at
+    ``time_s``, or at the study's reference instant (the median k of the recorded lever
+    messages, :func:`reference_instant`) when None. Only that instant is rebuilt.
+
+    Raises:
+        RunInputError: See :func:`..instants.recorded_instants`.
+        BounceStudyError: No recorded instant at ``time_s``; a rebuilt lever message that
+            differs from the recorded one.
+    """
+    from arm_pipeline.codecs import impedance as impedance_codec
+
+    meta, instants = recorded_instants(path)
+    stamps = np.array([i[0] for i in instants]) * 1e-9
+    if time_s is None:
+        ks = [impedance_codec.decode_lever(i[3]).stiffness for i in instants]
+        pick = int(np.argsort(ks)[len(ks) // 2])
+    else:
+        pick = int(np.argmin(np.abs(stamps - time_s)))
+        if abs(stamps[pick] - time_s) > 1e-6:
+            raise BounceStudyError(f"{path}: no recorded instant at {time_s:g} s (the "
+                                   "instants: " + ", ".join(f"{t:g}" for t in stamps) + " s)")
+    stage = impedance_stage(meta, tlam_level(path, meta), srs_gamma(path, meta))
+    _, ft = _rebuilt(stage, path, instants[pick])
+    return float(stamps[pick]), _arm_pilot(path, float(stamps[pick]), ft)
 
 
 #: The arm's pilot variants of the sensitivity table (the stability study's names), in order.
