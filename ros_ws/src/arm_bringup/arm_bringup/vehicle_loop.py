@@ -46,11 +46,13 @@ def _stamp(k: int, dt: float):
 
 @dataclass
 class LoopRecord:
-    """What the two nodes published: φ_k, a_z,k and their stamps [ns] (n,) each."""
+    """What the two nodes published: φ_k, a_z,k and their stamps [ns] (n,) each; and the wall
+    time from the first sample to the last [s] (nan for a record read from a bag)."""
 
     lever_angle: np.ndarray
     acceleration: np.ndarray
     stamps_ns: np.ndarray
+    wall_s: float = math.nan
 
 
 def _nodes(loop: DiscreteLoop, samples: int, gust: float, rate: float, context):
@@ -206,6 +208,7 @@ def run_topic_loop(loop: DiscreteLoop, samples: int, gust: float = 0.01, *,
             if time.monotonic() > deadline:
                 raise TimeoutError(f"the topic loop stopped at sample {pilot.k} of {samples}")
             ex.spin_once(timeout_sec=0.5)
+        record.wall_s = time.monotonic() - pilot.start
         if recorder is not None:
             recorder.request_stop()
             thread.join(timeout=timeout_s)

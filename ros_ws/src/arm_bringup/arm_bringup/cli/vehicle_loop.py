@@ -135,9 +135,9 @@ def cmd_vehicle_loop(args: argparse.Namespace) -> int:
               f"{gearing:.4g}, {samples} samples on /clock, {pace}; topics {LEVER_TOPIC}, "
               f"{ACCELERATION_TOPIC}", flush=True)
         try:
-            run_topic_loop(loop, samples, args.gust, domain_id=domain, rate=args.rate,
-                           timeout_s=max(60.0, 3.0 * args.seconds / min(args.rate, 1e9)),
-                           bag=str(args.output), metadata=metadata)
+            live = run_topic_loop(loop, samples, args.gust, domain_id=domain, rate=args.rate,
+                                  timeout_s=max(60.0, 3.0 * args.seconds / min(args.rate, 1e9)),
+                                  bag=str(args.output), metadata=metadata)
         except TimeoutError as exc:
             print(f"arm vehicle-loop: {exc}", flush=True)
             return 1
@@ -145,7 +145,9 @@ def cmd_vehicle_loop(args: argparse.Namespace) -> int:
     phi, acc = loop.batch(samples, args.gust)
     same = (record.lever_angle.size == samples and np.array_equal(record.lever_angle, phi)
             and np.array_equal(record.acceleration, acc))
-    print(f"recorded {record.lever_angle.size} lever angles and {record.acceleration.size} "
+    print(f"{args.seconds:g} s of simulated time in {live.wall_s:.2f} s of wall time "
+          f"(real-time factor {args.seconds / live.wall_s:.2f}); recorded "
+          f"{record.lever_angle.size} lever angles and {record.acceleration.size} "
           f"accelerations to {args.output}")
     if not same:
         print("FAILED: the bag differs from the batch simulation")
