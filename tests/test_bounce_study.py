@@ -154,6 +154,11 @@ def test_runs_the_study_cannot_use_give_one_line_and_exit_2(run_dir, tmp_path, c
     ("name: heli\nmass: -2000\n", "missing keys"),
     ("name: heli\nmass: -2000.0\nrotor_radius: 4.9\nrotor_speed: 44\nblades: 4\nchord: 0.27\n"
      "lift_slope: 6\nflap_inertia: 230\nflap_frequency_ratio: 1.1\n", "mass must be a positive"),
+    # blades this light could not carry this first moment: the heave-flap mass matrix would be
+    # indefinite, and the vehicle alone unstable
+    ("name: heli\nmass: 100.0\nrotor_radius: 4.9\nrotor_speed: 44\nblades: 4\nchord: 0.27\n"
+     "lift_slope: 6\nflap_inertia: 230\nflap_frequency_ratio: 1.1\nblade_first_moment: 100\n",
+     "must be below M I_beta"),
 ])
 def test_a_non_physical_rotorcraft_is_one_line_and_exit_2(run_dir, tmp_path, capsys, content,
                                                           message):

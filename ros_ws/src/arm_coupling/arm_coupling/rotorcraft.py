@@ -129,6 +129,19 @@ class HoverRotorcraft:
         if self.blades * self.first_moment > self.mass * self.rotor_radius:
             raise RotorcraftParameterError(f"{self.name}: the blades' first flap moment exceeds "
                                            "the aircraft's M R")
+        # blades of mass m_b each, with I_β ≥ m_b x_G² and M ≥ N m_b: N S_β² ≤ M I_β, and the
+        # heave-flap mass matrix is positive definite
+        if self.blades * self.first_moment ** 2 >= self.mass * self.flap_inertia:
+            raise RotorcraftParameterError(
+                f"{self.name}: N S_beta^2 = {self.blades * self.first_moment ** 2:.4g} must be "
+                f"below M I_beta = {self.mass * self.flap_inertia:.4g} kg^2 m^2 (no blades "
+                "have this first moment and inertia)")
+        for inflow in ("quasi-steady", "dynamic"):
+            worst = self.eigenvalues(inflow=inflow)[-1]
+            if not worst.real < 0.0:
+                raise RotorcraftParameterError(
+                    f"{self.name}: the vehicle alone is unstable with {inflow} inflow (root "
+                    f"{worst.real:.4g}{worst.imag:+.4g}j 1/s)")
 
     # -- derived quantities -----------------------------------------------------------------
     @property
