@@ -303,3 +303,58 @@ async def _scenario(port, bridge, pubs, make, untyped_pub, serialize) -> None:
         pass
     assert bridge.stdout[-1].startswith("Foxglove bridge stopped: forwarded "), bridge.stdout
     assert "Traceback" not in bridge.proc.stderr.read()
+
+
+@pytest.mark.ros
+def test_clients_connect_subscribe_and_leave_and_the_bridge_keeps_serving(monkeypatch):
+    """Three cycles of connect, subscribe, receive and disconnect while messages keep coming
+    (the last client gone each time, the bridge's last ROS subscription dropped, as when a
+    viewer is closed during a run): the bridge process stays up, serves the
+    next client, and ends with exit 0 on SIGINT with no traceback. Before the pump's fix the
+    first disconnect ended it with 'RCLError: failed to wait on wait set: wait set is empty',
+    exit 1."""
+    from rclpy.serialization import serialize_message
+
+    from arm_pipeline.qos import rclpy_profile
+
+    with DomainLease() as lease, ros_node(lease.domain_id, monkeypatch, "fox_cycles") as (
+            node, ex):
+        pub = node.create_publisher(_joint_state(0).__class__, JS, rclpy_profile())
+        bridge = BridgeProcess(lease.domain_id, [f"{JS}:{JS_TYPE}"])
+        try:
+            port = bridge.port()
+
+            async def cycles() -> None:
+                for cycle in range(3):
+                    client = await FoxgloveClient.connect(port)
+                    await client.until(lambda c=client: JS in c.channels(), "advertise")
+                    client.send({"op": "subscribe", "subscriptions": [
+                        {"id": 7, "channelId": client.channels()[JS]["id"]}]})
+                    i = 0
+                    while not client.data.get(7):
+                        assert i < 20 * N and not client.closed, f"cycle {cycle}: no message"
+                        pub.publish(serialize_message(_joint_state(cycle * 100_000 + i)))
+                        i += 1
+                        await client.pump(0.05)
+                    client.conn.close()
+                    # the bridge drops its ROS subscription once nobody watches; messages
+                    # keep coming meanwhile, as in a run (the crash needed a ready wait)
+                    deadline = time.monotonic() + DEADLINE_S
+                    while pub.get_subscription_count() > 0:
+                        assert time.monotonic() < deadline, f"cycle {cycle}: still subscribed"
+                        pub.publish(serialize_message(_joint_state(cycle * 100_000 + i)))
+                        i += 1
+                        await asyncio.sleep(0.001)
+                    # give the bridge's loop turns with no subscription left, then check it
+                    for _ in range(10):
+                        ex.spin_once(timeout_sec=0.02)
+                        await asyncio.sleep(0.02)
+                    assert bridge.proc.poll() is None, (cycle, bridge.proc.stderr.read())
+
+            asyncio.run(cycles())
+            bridge.proc.send_signal(signal.SIGINT)
+            assert bridge.proc.wait(timeout=DEADLINE_S) == 0, bridge.proc.stderr.read()
+            err = bridge.proc.stderr.read()
+            assert "Traceback" not in err and "RCLError" not in err, err
+        finally:
+            bridge.close()

@@ -106,6 +106,36 @@ def test_without_subscriptions_the_executor_waits_and_a_destroyed_one_is_dropped
         assert pump._entries == []
 
 
+def test_the_executor_s_turn_may_remove_the_last_subscription(monkeypatch):
+    """A guard condition served in the executor's turn removes and destroys the pump's only
+    subscription, as the live view's reconcile does when its last client leaves: spin_once
+    carries on with the executor alone (no 'wait set is empty' RCLError) and keeps serving
+    it. Before the fix the pump went on to wait on an empty rcl wait set."""
+    from std_msgs.msg import String
+
+    from arm_rostools.drain import drain
+    from arm_rostools.pump import SubscriptionPump
+
+    with DomainLease() as lease, ros_node(lease.domain_id, monkeypatch) as (node, ex):
+        pump = SubscriptionPump(ex, node.context, service_period_s=0.0)
+        sub = node.create_subscription(String, "/pump/last", lambda m: None, _reliable(10),
+                                       raw=True)
+        pump.add(sub, lambda: drain(sub, lambda d: None, True, 10))
+        removed = []
+
+        def leave() -> None:
+            pump.remove(sub)
+            node.destroy_subscription(sub)
+            removed.append(1)
+
+        guard = node.create_guard_condition(leave)
+        guard.trigger()
+        ticks = []
+        node.create_timer(0.01, lambda: ticks.append(1))
+        assert _until(lambda: removed and len(ticks) >= 3, lambda: pump.spin_once(0.05))
+        assert pump._entries == []
+
+
 def test_stage_node_keeps_the_middleware_queue_short_and_the_order(monkeypatch):
     """take_input moves everything queued in the middleware to the node's backlog, processes
     in order, and a message the executor hands over joins the end of the backlog."""

@@ -79,14 +79,16 @@ class SubscriptionPump:
         the context is shut down."""
         if not self.context.ok():
             return 0
-        if not self._entries:  # nothing of ours yet: the executor waits for everything
-            self.executor.spin_once(timeout_sec=timeout_sec)
-            self._next_service = time.monotonic() + self.service_period_s
-            return 0
+        if not self._entries:
+            return self._executor_only(timeout_sec)
         now = time.monotonic()
         if now >= self._next_service:
             self.service()
             now = time.monotonic()
+            # the executor's callbacks may have removed every subscription of ours (a live
+            # view whose last client left): an empty rcl wait set is an error, not a wait
+            if not self._entries:
+                return self._executor_only(timeout_sec)
         deadline = now + max(0.0, float(timeout_sec))
         if now < self._next_wake:  # batching: let more arrive before we look
             time.sleep(min(self._next_wake, deadline) - now)
@@ -105,10 +107,18 @@ class SubscriptionPump:
             on_ready()
         return len(ready)
 
+    def _executor_only(self, timeout_sec: float) -> int:
+        """Nothing of ours to wait on: the executor waits for everything."""
+        self.executor.spin_once(timeout_sec=timeout_sec)
+        self._next_service = time.monotonic() + self.service_period_s
+        return 0
+
     def _wait(self, timeout_s: float) -> list[Callable[[], Any]]:
         from rclpy.exceptions import InvalidHandle
 
         entries = self._entries
+        if not entries:  # removed since the caller looked (see spin_once)
+            return []
         handles = [sub.handle for sub, _ in entries]
         entered = []
         try:
