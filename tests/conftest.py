@@ -2,10 +2,15 @@
 
 from __future__ import annotations
 
+import os
 from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
+
+# every test that starts ROS leases its own domain; a ROS_DOMAIN_ID of the shell (arm run and
+# arm vehicle-loop honour it) must not put two test runs, or a test and the user, in one domain
+os.environ.pop("ROS_DOMAIN_ID", None)
 
 ROOT = Path(__file__).resolve().parents[1]
 SAMPLE = ROOT / "bags" / "liverpool_collective_sample.csv"

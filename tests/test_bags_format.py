@@ -354,6 +354,24 @@ def test_reindex_rebuilds_identical_metadata(small_bag, tmp_path):
     assert (copy / "metadata.yaml").read_text() == original  # custom_data from the MCAP record
 
 
+def test_a_plain_directory_is_not_a_bag_and_reindex_is_not_suggested(tmp_path, capsys):
+    """A folder with no metadata.yaml and no .mcap file was never a bag: the error says so
+    and does not send the user to reindex, which would find nothing; ``arm bag info`` of it
+    is that line and exit 2."""
+    from arm_bringup.cli.main import main
+
+    plain = tmp_path / "plain"
+    plain.mkdir()
+    (plain / "notes.txt").write_text("not a bag")
+    with pytest.raises(BagMissingError) as exc:
+        BagReader(plain)
+    assert "not a bag (no metadata.yaml and no .mcap file)" in str(exc.value)
+    assert "reindex" not in str(exc.value) and str(plain) in str(exc.value)
+    assert main(["bag", "info", str(plain)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "reindex" not in err
+
+
 # -- bad input: one-line errors naming the file ---------------------------------------------------
 
 def _one_line(exc: BagError, name: str) -> str:

@@ -72,3 +72,25 @@ def test_a_crashing_stage_stops_the_graph_names_it_and_keeps_a_valid_bag(tmp_pat
     # reported, not asserted (a shared machine's timing): issue 11 asks for within 1 s
     print(f"crash at sample 1000: arm run returned {returned - float(mark.read_text()):.2f} s "
           "after the stage died")
+
+
+@pytest.mark.parametrize("how", ["ROS_DOMAIN_ID", "--domain-id"])
+def test_a_domain_held_by_another_run_is_refused_in_one_line(tmp_path, monkeypatch, capsys,
+                                                             how):
+    """``ROS_DOMAIN_ID=N arm run`` (or ``--domain-id N``) runs in exactly N, so a domain that
+    another run or test holds is refused: one line, exit 2, nothing written."""
+    from arm_bringup.cli.main import main
+    from arm_rostools.ros_env import DomainLease
+
+    log = short_log(tmp_path, 30)
+    with DomainLease() as held:
+        argv = ["run", str(log), "-o", str(tmp_path / "live"), "--no-report"]
+        if how == "ROS_DOMAIN_ID":
+            monkeypatch.setenv("ROS_DOMAIN_ID", str(held.domain_id))
+        else:
+            argv += ["--domain-id", str(held.domain_id)]
+        code = main(argv)
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1
+    assert f"ROS domain {held.domain_id} is in use" in err
+    assert not (tmp_path / "live").exists()

@@ -70,9 +70,10 @@ def test_live_graph_records_every_sample_and_equals_the_batch_path(batch, tmp_pa
 
 
 def test_a_renamed_log_with_a_bridge_watching_equals_the_batch_path(batch, tmp_path):
-    """arm run with a column mapping (the log imported first, the bag played) and the
-    Foxglove bridge in the graph: the same bytes as ``arm process`` of the standard log, the
-    bridge stopped with the graph, exit 0."""
+    """arm run with a column mapping (the log imported first, the bag played), the Foxglove
+    bridge in the graph and a domain named: the same bytes as ``arm process`` of the
+    standard log, in that domain, the bridge stopped with the graph, exit 0, and no folder
+    the user did not name."""
     import socket
 
     log, _, batch_bag = batch
@@ -85,13 +86,19 @@ def test_a_renamed_log_with_a_bridge_watching_equals_the_batch_path(batch, tmp_p
     with socket.socket() as s:  # a free port for the bridge
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
+    from arm_rostools.ros_env import DomainLease
+
+    with DomainLease() as probe:  # a free id, named as a user names one (--domain-id)
+        domain = probe.domain_id
     summary = run(renamed, tmp_path / "live", rate=1000.0, foxglove_port=port,
                   columns={"time": "T_SEC", "collective_percent": "COLL_POS",
-                           "airframe_z_m": "Heave"})
+                           "airframe_z_m": "Heave"}, domain_id=domain)
     assert not summary.problems, summary.text()
+    assert summary.domain_id == domain and f"(ROS_DOMAIN_ID {domain})" in summary.text()
     assert bag_payloads(summary.output, summary.per_sample) == bag_payloads(
         batch_bag, summary.per_sample)
-    assert (tmp_path / "live.input" / "metadata.yaml").exists()
+    # the imported log lived in a temporary folder: only what the user named is written
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["live", "renamed.csv"]
 
 
 def _decodes_in_rosbags(bag: Path) -> None:

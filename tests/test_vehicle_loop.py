@@ -117,22 +117,26 @@ def test_arm_vehicle_loop_records_the_batch_simulation_of_a_run_s_instant(short_
     """``arm vehicle-loop RUN --factor 1.1``: the run's arm at 2.5 s closed over topics past
     its critical gearing; the bag it records is the batch simulation of the same loop, with
     the settings in its metadata, and the command says so."""
+    import os
+
     from arm_bringup.cli.main import main
     from arm_bringup.studies.bounce.compute import instant_pilot
     from arm_bringup.vehicle_loop import read_loop_bag
     from arm_rostools.bags import BagReader
     from arm_rostools.ros_env import DomainLease
 
-    for key in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_STATIC_PEERS"):
-        monkeypatch.delenv(key, raising=False)  # the command sets them in its own process
+    before = {k: v for k, v in os.environ.items() if k.startswith("ROS_")}
     bag = tmp_path / "loop"
-    with DomainLease() as lease:
-        code = main(["vehicle-loop", str(short_run), "-o", str(bag), "--factor", "1.1",
-                     "--seconds", "0.4", "--rate", "inf", "--delay", "0.01", "--actuator",
-                     "10,0.7", "--domain-id", str(lease.domain_id)])
+    with DomainLease() as probe:  # a free id, named as a user names one
+        domain = probe.domain_id
+    code = main(["vehicle-loop", str(short_run), "-o", str(bag), "--factor", "1.1",
+                 "--seconds", "0.4", "--rate", "inf", "--delay", "0.01", "--actuator",
+                 "10,0.7", "--domain-id", str(domain)])
     out = capsys.readouterr().out
     assert code == 0, out
-    assert f"ROS_DOMAIN_ID={lease.domain_id}" in out
+    assert f"ROS_DOMAIN_ID={domain}" in out
+    # the command set this process's ROS variables for its nodes, and put them back
+    assert {k: v for k, v in os.environ.items() if k.startswith("ROS_")} == before
     assert "the bag equals the batch simulation sample by sample" in out
     t, pilot = instant_pilot(short_run)
     assert t == pytest.approx(2.5)
@@ -154,7 +158,7 @@ def test_arm_vehicle_loop_records_the_batch_simulation_of_a_run_s_instant(short_
     (["--seconds", "-1"], "must be positive"),
     (["--gearing", "1", "--factor", "1.1"], "not allowed with argument"),
     (["--actuator", "10,-1"], "give two positive numbers"),
-    (["--domain-id", "300"], "must lie in 0 ... 232"),
+    (["--domain-id", "300"], "a ROS domain id lies in 0-232"),
 ])
 @pytest.mark.integration
 def test_arm_vehicle_loop_refuses_bad_input_in_one_line(short_run, tmp_path, capsys, argv,

@@ -195,15 +195,18 @@ def run(input_path: str | Path, output: str | Path | None = None, *, rate: float
         stall_timeout: float = 30.0, pipeline: Pipeline = PIPELINE,
         parameters: Mapping[str, Any] | None = None, extra_nodes: list[NodeSpec] = (),
         columns: Mapping[str, str] | None = None, foxglove_port: int | None = None,
-        progress: bool = True, out=sys.stdout) -> RunSummary:
+        progress: bool = True, out=sys.stdout, domain_id: int | None = None) -> RunSummary:
     """Run the live graph; returns the summary (``problems`` empty when nothing was lost).
 
     ``parameters``: more run settings for the stages that have them (e.g. ``tlam_level``);
     ``extra_nodes``: more nodes started with the stages; ``columns``: the log's column
-    mapping (the log is then imported to a bag first, ``<output>.input``, which the player
-    plays: the player reads only standard logs); ``foxglove_port``: also serve every topic
-    live over the Foxglove WebSocket protocol on that port (localhost); ``progress``: show
-    :class:`~arm_bringup.progress.Progress` on ``out``."""
+    mapping (the log is then imported to a bag in a temporary folder, removed when the run
+    ends, which the player plays: the player reads only standard logs; the run's bag records
+    the input played); ``foxglove_port``: also serve every topic live over the Foxglove
+    WebSocket protocol on that port (localhost); ``progress``: show
+    :class:`~arm_bringup.progress.Progress` on ``out``; ``domain_id``: run in exactly that ROS
+    domain, whose lease must be free (:class:`arm_rostools.ros_env.DomainLease`); None: in a
+    free one."""
     input_path = source_path = Path(input_path)
     src = read_collective(input_path, columns=columns)  # validated before any process starts
     ensure_compiled()  # a stage node compiling in its first sample would stall the run
@@ -214,34 +217,36 @@ def run(input_path: str | Path, output: str | Path | None = None, *, rate: float
     if output.exists():
         raise RunError(f"{output}: output already exists (choose another name or remove it)")
     output.parent.mkdir(parents=True, exist_ok=True)
-    if columns:
-        from .batch import import_to_bag
+    # the domain (refused before any output) and a temporary folder for what the run needs and
+    # the user did not name (the imported log, the metadata file), both released however the
+    # run ends
+    with DomainLease(domain_id, exact=domain_id is not None) as lease, \
+            tempfile.TemporaryDirectory(prefix="arm_run_") as scratch_dir:
+        scratch = Path(scratch_dir)
+        if columns:
+            from .batch import import_to_bag
 
-        input_path, _ = import_to_bag(input_path, output.with_name(output.name + ".input"),
-                                      columns=columns)
-    if foxglove_port is not None:
-        from arm_rostools.foxglove import node_launch
+            input_path, _ = import_to_bag(input_path, scratch / "input", columns=columns)
+        if foxglove_port is not None:
+            from arm_rostools.foxglove import node_launch
 
-        extra_nodes = [*extra_nodes, NodeSpec("foxglove", **node_launch(
-            {t: pipeline.type_name(t) for t in pipeline.topics()}, port=foxglove_port,
-            host="127.0.0.1"))]
-    extra = dict(parameters or {})
-    settings = run_settings(preset, cockpit, **extra)
-    # the same custom metadata as an arm process bag of this input, so a report or a script
-    # reads preset, cockpit and parameters from either
-    metadata = run_metadata(src.metadata, "live (arm run)", source_path, preset, cockpit,
-                            pipeline, extra)
-    # a file, not arguments: the provenance text spans lines, and the launcher prints commands
-    # (a temporary folder: removed when the run ends, however it ends)
-    scratch = tempfile.TemporaryDirectory(prefix="arm_run_")
-    metadata_file = Path(scratch.name) / "custom_data.yaml"
-    metadata_file.write_text(yaml.safe_dump(metadata, sort_keys=False, allow_unicode=True))
-    graph, player_graph = build_graphs(input_path, output, rate, settings, pipeline,
-                                       metadata_file)
-    if extra_nodes:
-        graph = Graph([*graph.nodes, *extra_nodes], name=graph.name)
-    stage_types = [e.stage_type for e in pipeline.entries]
-    with DomainLease() as lease:
+            extra_nodes = [*extra_nodes, NodeSpec("foxglove", **node_launch(
+                {t: pipeline.type_name(t) for t in pipeline.topics()}, port=foxglove_port,
+                host="127.0.0.1"))]
+        extra = dict(parameters or {})
+        settings = run_settings(preset, cockpit, **extra)
+        # the same custom metadata as an arm process bag of this input, so a report or a script
+        # reads preset, cockpit and parameters from either
+        metadata = run_metadata(src.metadata, "live (arm run)", source_path, preset, cockpit,
+                                pipeline, extra)
+        # a file, not arguments: the provenance text spans lines, and the launcher prints commands
+        metadata_file = scratch / "custom_data.yaml"
+        metadata_file.write_text(yaml.safe_dump(metadata, sort_keys=False, allow_unicode=True))
+        graph, player_graph = build_graphs(input_path, output, rate, settings, pipeline,
+                                           metadata_file)
+        if extra_nodes:
+            graph = Graph([*graph.nodes, *extra_nodes], name=graph.name)
+        stage_types = [e.stage_type for e in pipeline.entries]
         print(f"arm run: ROS_DOMAIN_ID={lease.domain_id}: player -> "
               f"{' -> '.join(pipeline.stage_names)} -> recorder, {n} samples at rate {rate:g}",
               file=out, flush=True)
@@ -272,17 +277,16 @@ def run(input_path: str | Path, output: str | Path | None = None, *, rate: float
         finally:
             if started.bar is not None:
                 started.bar.close()
-            scratch.cleanup()
             # the player first: its graph feeds the other
             results = [r.stop("run complete") for r in reversed(started.runs)]
             monitor.close()
-    counts = stats = None
-    if (output / "metadata.yaml").exists():
-        counts = {t.name: t.count for t in BagReader(output).topics}
-        stats = analyse(output, pipeline)
-    final = supervisor.conclude(results, counts, bag=str(output))
-    streaming = final.streaming_s if final.streaming_s is not None else float("nan")
-    return RunSummary(output, lease.domain_id, n, counts or {}, src.duration_s,
-                      supervisor.wall_s, streaming, pipeline.topics(),
-                      pipeline.per_sample_topics(), list(final.problems), stats,
-                      list(final.warnings))
+        counts = stats = None
+        if (output / "metadata.yaml").exists():
+            counts = {t.name: t.count for t in BagReader(output).topics}
+            stats = analyse(output, pipeline)
+        final = supervisor.conclude(results, counts, bag=str(output))
+        streaming = final.streaming_s if final.streaming_s is not None else float("nan")
+        return RunSummary(output, lease.domain_id, n, counts or {}, src.duration_s,
+                          supervisor.wall_s, streaming, pipeline.topics(),
+                          pipeline.per_sample_topics(), list(final.problems), stats,
+                          list(final.warnings))

@@ -11,8 +11,9 @@ import argparse
 import math
 from collections.abc import Callable
 
-__all__ = ["checked", "finite_float", "fraction", "fractions", "names", "non_negative_float",
-           "positive_float", "positive_int", "positive_pair", "reflex_gains"]
+__all__ = ["checked", "domain_id", "finite_float", "fraction", "fractions", "names",
+           "non_negative_float", "positive_float", "positive_int", "positive_pair",
+           "reflex_gains"]
 
 
 def checked(kind: type, ok: Callable[[float], bool], refusal: str) -> Callable[[str], float]:
@@ -40,6 +41,8 @@ finite_float = checked(float, math.isfinite, "must be finite: {text}")
 non_negative_float = checked(float, lambda v: math.isfinite(v) and v >= 0,
                              "must be a finite number >= 0: {text}")
 positive_int = checked(int, lambda v: v >= 1, "must be at least 1, got {value}")
+#: A ROS domain id (Fast DDS's ports allow 0-232).
+domain_id = checked(int, lambda v: 0 <= v <= 232, "a ROS domain id lies in 0-232, got {value}")
 #: A fraction in [0, 1] (a TLAM level: a fraction of k_max).
 fraction = checked(float, lambda v: 0.0 <= v <= 1.0, "must lie in [0, 1], got {value:g}")
 

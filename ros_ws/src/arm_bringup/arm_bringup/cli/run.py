@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from .argtypes import fraction, non_negative_float
+from .argtypes import domain_id, fraction, non_negative_float
 from .log_options import add_log_arguments, log_columns
 from .process import run_options
 
@@ -32,6 +32,9 @@ def register(subparsers) -> None:
     p.add_argument("--foxglove", type=int, nargs="?", const=8765, metavar="PORT",
                    help="also serve every topic live to Foxglove/Lichtblick on "
                         "ws://localhost:PORT (default port 8765; docs/rostools/foxglove.md)")
+    p.add_argument("--domain-id", type=domain_id, default=None, metavar="N",
+                   help="ROS domain of the graph (default: $ROS_DOMAIN_ID when set, else a "
+                        "free one; printed at the start, so viewers can join it)")
     p.add_argument("--no-report", dest="report", action="store_false",
                    help="do not write the report (default: RUN/report/index.html)")
     add_log_arguments(p)
@@ -39,6 +42,8 @@ def register(subparsers) -> None:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    from arm_rostools.ros_env import requested_domain
+
     from ..errors import ArmBringupError
     from ..live import run
 
@@ -47,7 +52,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     summary = run(args.input, args.output, rate=args.rate, preset=args.preset,
                   cockpit=args.cockpit, parameters={"tlam_level": args.tlam,
                                                     **run_options(args)},
-                  columns=log_columns(args), foxglove_port=args.foxglove)
+                  columns=log_columns(args), foxglove_port=args.foxglove,
+                  domain_id=requested_domain(args.domain_id))
     print(summary.text())
     if summary.problems:
         # exit at once: a failed run's report is one command away, not worth the wait

@@ -12,15 +12,20 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 from pathlib import Path
 
-from .argtypes import checked, finite_float, non_negative_float, positive_float, positive_pair
+from .argtypes import (
+    checked,
+    domain_id,
+    finite_float,
+    non_negative_float,
+    positive_float,
+    positive_pair,
+)
 
 #: The loop's sample time [s]: the pipeline's 1 kHz.
 SAMPLE_TIME_S = 1e-3
 
-domain_id_type = checked(int, lambda v: 0 <= v <= 232, "must lie in 0 ... 232, got {value}")
 rate_type = checked(float, lambda v: v > 0, "must be positive (inf: as fast as possible): {text}")
 
 
@@ -58,7 +63,7 @@ def register(subparsers) -> None:
                         "fast as the messages go); the numbers do not depend on it")
     p.add_argument("--gust", type=finite_float, default=0.01, metavar="M_PER_S",
                    help="initial heave velocity [m/s] (default 0.01)")
-    p.add_argument("--domain-id", type=domain_id_type, default=None, metavar="N",
+    p.add_argument("--domain-id", type=domain_id, default=None, metavar="N",
                    help="ROS domain (default: $ROS_DOMAIN_ID when set, else a free one, "
                         "printed at the start)")
     p.add_argument("--rotorcraft", default="bo105", metavar="NAME|FILE",
@@ -73,31 +78,14 @@ def register(subparsers) -> None:
     p.set_defaults(func=cmd_vehicle_loop)
 
 
-def _domain(requested: int | None) -> int | None:
-    """The domain asked for (the option, else a valid $ROS_DOMAIN_ID), or None: lease one."""
-    if requested is not None:
-        return requested
-    text = os.environ.get("ROS_DOMAIN_ID", "").strip()
-    if text:
-        try:
-            return domain_id_type(text)
-        except argparse.ArgumentTypeError as exc:
-            from ..errors import ArmBringupError
-
-            raise ArmBringupError(f"ROS_DOMAIN_ID {text!r}: {exc}") from None
-    return None
-
-
 def cmd_vehicle_loop(args: argparse.Namespace) -> int:
-    import contextlib
-
     import numpy as np
 
     from arm_coupling.discrete import DiscreteLoop
     from arm_coupling.elements import Actuator, ForwardPath
     from arm_coupling.loop import BounceLoop
     from arm_coupling.rotorcraft import load_rotorcraft
-    from arm_rostools.ros_env import DomainLease, ros_environment
+    from arm_rostools.ros_env import DomainLease, in_domain, requested_domain
 
     from ..errors import ArmBringupError
     from ..studies.bounce.compute import NOMINAL_GEARING, instant_pilot
@@ -122,13 +110,10 @@ def cmd_vehicle_loop(args: argparse.Namespace) -> int:
     metadata = {"run": str(args.run), "instant_s": f"{t:.6g}", "rotorcraft": rotorcraft.name,
                 "gearing": repr(gearing), "gust_mps": repr(args.gust),
                 "loop_elements": f"{args.inflow} inflow; {path.elements}"}
-    requested = _domain(args.domain_id)
-    with contextlib.ExitStack() as stack:
-        domain = requested if requested is not None else stack.enter_context(
-            DomainLease()).domain_id
-        for key, value in ros_environment(domain).items():
-            if key.startswith("ROS_") or key == "RMW_IMPLEMENTATION":
-                os.environ[key] = value
+    requested = requested_domain(args.domain_id)
+    with DomainLease(requested, exact=requested is not None) as lease, \
+            in_domain(lease.domain_id):
+        domain = lease.domain_id
         pace = "as fast as possible" if math.isinf(args.rate) else f"rate {args.rate:g}"
         print(f"arm vehicle-loop: ROS_DOMAIN_ID={domain}: pilot ({args.run.name} at {t:g} s) "
               f"<-> vehicle ({rotorcraft.name}, {metadata['loop_elements']}) at G = "

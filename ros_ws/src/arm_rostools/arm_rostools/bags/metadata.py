@@ -248,6 +248,10 @@ def parse(text: str, source: str | os.PathLike, *, root: bool = True) -> Metadat
 def load(bag_dir: str | os.PathLike) -> Metadata:
     path = Path(bag_dir) / METADATA_FILE
     if not path.is_file():
+        if not any(Path(bag_dir).glob("*.mcap")):
+            # nothing a recorder wrote: reindex would find nothing to recover
+            raise BagMissingError(Path(bag_dir), "not a bag (no metadata.yaml and no .mcap "
+                                                 "file)")
         raise BagMissingError(path, "no metadata.yaml (if the recorder was killed, run "
                                     f"`arm bag reindex {bag_dir}`)")
     try:
