@@ -519,9 +519,9 @@ def test_live_services_pause_resume_play_next_and_rate(tmp_path, monkeypatch):
                                 env=ros_environment(lease.domain_id), text=True,
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE)
         try:
-            assert _call(node, ex, Trigger, "/trace_player/is_paused").success is True
+            assert _call(node, ex, Trigger, "/player/is_paused").success is True
             for k in range(3):
-                r = _call(node, ex, Trigger, "/trace_player/play_next")
+                r = _call(node, ex, Trigger, "/player/play_next")
                 assert r.success, r.message
                 assert _spin_until(ex, lambda k=k: len(got) == k + 1, 5.0)
             _spin_until(ex, lambda: False, 0.3)  # nothing else may arrive while paused
@@ -530,20 +530,20 @@ def test_live_services_pause_resume_play_next_and_rate(tmp_path, monkeypatch):
                 name="rate", value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE,
                                                   double_value=-1.0))])
             assert not _call(node, ex, SetParameters,
-                             "/trace_player/set_parameters", rate).results[0].successful
-            assert _call(node, ex, Trigger, "/trace_player/resume").success
-            assert _call(node, ex, Trigger, "/trace_player/is_paused").success is False
-            assert not _call(node, ex, Trigger, "/trace_player/play_next").success
+                             "/player/set_parameters", rate).results[0].successful
+            assert _call(node, ex, Trigger, "/player/resume").success
+            assert _call(node, ex, Trigger, "/player/is_paused").success is False
+            assert not _call(node, ex, Trigger, "/player/play_next").success
             assert _spin_until(ex, lambda: len(got) >= 10, 10.0)
-            assert _call(node, ex, Trigger, "/trace_player/pause").success
+            assert _call(node, ex, Trigger, "/player/pause").success
             _spin_until(ex, lambda: False, 0.1)
             held = len(got)
             _spin_until(ex, lambda: False, 0.4)  # 0.4 s = 20 periods: none may come
             assert len(got) == held < len(payloads)
             rate.parameters[0].value.double_value = 4.0
             assert _call(node, ex, SetParameters,
-                         "/trace_player/set_parameters", rate).results[0].successful
-            assert _call(node, ex, Trigger, "/trace_player/toggle_paused").message == "playing"
+                         "/player/set_parameters", rate).results[0].successful
+            assert _call(node, ex, Trigger, "/player/toggle_paused").message == "playing"
             assert _spin_until(ex, lambda: len(got) >= len(payloads), 20.0, proc)
             code, out, err = _finish(proc)
         finally:
@@ -804,3 +804,505 @@ def test_player_under_the_launcher_and_harness(tmp_path):
         assert any("/inceptor/collective: 30" in line for line in g.output("replay"))
     assert [bytes(m) for m in got] == payloads
     assert g.processes_alive() == []
+
+
+# --------------------------------------------------------------------------- node name
+
+def test_one_node_name_whatever_starts_the_player(tmp_path):
+    """`arm play`, `python -m arm_rostools.play` and `arm run`'s graph name the node alike, so
+    its services are /player/... in every case (docs/decisions.md)."""
+    import argparse
+    import inspect
+
+    from arm_bringup.live import build_graphs
+    from arm_rostools.cli import play as cli_play
+    from arm_rostools.launch.command import node_command
+    from arm_rostools.play import node as play_node
+
+    assert pl.DEFAULT_NODE_NAME == "player"
+    parser = argparse.ArgumentParser()
+    cli_play.register(parser.add_subparsers())
+    assert parser.parse_args(["play", "bag"]).node_name == pl.DEFAULT_NODE_NAME
+    default = inspect.signature(play_node.TracePlayer.__init__).parameters["node_name"].default
+    assert default == pl.DEFAULT_NODE_NAME
+    _, player_graph = build_graphs(tmp_path / "in", tmp_path / "out", 1.0, {})
+    (spec,) = player_graph.nodes
+    assert spec.module == "arm_rostools.play"
+    assert f"__node:={pl.DEFAULT_NODE_NAME}" in node_command(spec, tmp_path)
+
+
+# --------------------------------------------------------------------------- lag warning
+
+def _slow_play(publish_ms: float, n: int, rate: float = 1.0, threshold_s: float = 0.05,
+               stall: dict | None = None):
+    """Messages 10 ms apart on fake time, each publish taking ``publish_ms`` (a subscriber
+    that blocks the publisher; ``stall``: {message index: ms} for single long ones); returns
+    (playback, warnings, live lags seen during each publish [ms])."""
+    timer = FakeTimer()
+    warnings, live = [], []
+    stall = stall or {}
+    holder = {}
+
+    def publish(m):
+        k = (m.log_time_ns - BAG0) // (10 * MS)
+        timer.t += int(stall.get(k, publish_ms) * MS)
+        live.append(holder["pb"].lag_ns() / MS)
+
+    pb = Playback(_messages([10 * k for k in range(n)]), PlayOptions(rate=rate), publish,
+                  timer=timer, lag_warning_s=threshold_s, on_lag_warning=warnings.append)
+    holder["pb"] = pb
+    pb.run()
+    return pb, warnings, live
+
+
+def test_slow_subscribers_warn_rate_limited_with_the_rate_they_keep_up_with():
+    # 30 ms per publish, due every 10 ms: message k is 20k ms late; above 50 ms from k = 3
+    pb, warnings, _ = _slow_play(publish_ms=30, n=400)
+    assert list(pb.lateness_ns[:5]) == [0, 20 * MS, 40 * MS, 60 * MS, 80 * MS]
+    # one warning per 5 s of (fake) wall time: at k = 3 (90 ms), 170 (5.10 s), 337 (10.11 s)
+    assert len(warnings) == pb.lag.warnings == 3
+    assert warnings[0].startswith("playback is 0.06 s behind its clock at rate 1 ")
+    assert "warning threshold 0.05 s" in warnings[0]
+    assert warnings[0].endswith("if it does not catch up, try a lower rate")  # not measured yet
+    assert warnings[1].startswith("playback is 3.40 s behind its clock at rate 1 ")
+    # 10 ms of bag time per 30 ms: they keep up with rate 1/3
+    assert warnings[1].endswith("they keep up with about rate 0.33: try a lower rate, e.g. 0.33")
+    assert pb.lag.late_messages == 397 and pb.lag.max_lag_ns == 20 * 399 * MS
+    assert pb.lag.summary() == ("lag behind the clock: max 7.980 s; 397 messages more than "
+                                "0.05 s late (3 warnings); they keep up with about rate 0.33: "
+                                "try a lower rate, e.g. 0.33")
+
+
+def test_lag_at_a_high_rate_suggests_the_rate_that_was_achieved():
+    # rate 5: due every 2 ms, 6 ms per publish: 10 ms of bag time per 6 ms = rate 1.67
+    # message k is 4k ms late: above 0.5 s from k = 126 (at 756 ms), again at k = 960 (5.76 s)
+    pb, warnings, _ = _slow_play(publish_ms=6, n=1000, rate=5.0, threshold_s=0.5)
+    assert len(warnings) == 2
+    assert warnings[0].startswith("playback is 0.50 s behind its clock at rate 5 (2.52 s of "
+                                  "bag time; warning threshold 0.5 s)")
+    assert warnings[1] == ("playback is 3.84 s behind its clock at rate 5 (19.20 s of bag "
+                           "time; warning threshold 0.5 s): the subscribers or the machine "
+                           "cannot keep up; they keep up with about rate 1.6: try a lower "
+                           "rate, e.g. 1.6")
+    assert pb.lag.summary() == (  # as docs/rostools/player.md shows it
+        "lag behind the clock: max 3.996 s; 874 messages more than 0.5 s late (2 warnings); "
+        "they keep up with about rate 1.6: try a lower rate, e.g. 1.6")
+
+
+def test_a_stall_is_reported_as_a_stall_and_on_time_playback_never_warns():
+    # on time but for one publish blocked for 1 s: late until it has caught up again
+    pb, warnings, live = _slow_play(publish_ms=1, n=200, threshold_s=0.5, stall={50: 1000})
+    assert len(warnings) == 1 and "0.99 s behind" in warnings[0]
+    # the live lag, read at the end of each publish, grows while the publish blocks
+    assert (live[49], live[50], live[51]) == (1.0, 1000.0, 991.0)
+    assert pb.lag.summary().endswith("it is catching up: a stall rather than a rate too high")
+    pb, warnings, _ = _slow_play(publish_ms=5, n=100, threshold_s=0.05)
+    assert warnings == [] and pb.lag.late_messages == 0
+    assert pb.lag.summary() == "lag behind the clock: max 0.0 ms (warning threshold 0.05 s)"
+
+
+def test_lag_warnings_off_and_bad_thresholds():
+    pb, warnings, _ = _slow_play(publish_ms=30, n=50, threshold_s=0.0)
+    assert warnings == []
+    assert pb.lag.summary() == "lag behind the clock: max 980.0 ms (warnings off)"
+    for bad in (-0.1, math.nan, math.inf):
+        with pytest.raises(ParameterError, match="lag_warning_threshold"):
+            Playback(_messages(), lag_warning_s=bad)
+
+
+def test_paused_time_is_not_lag():
+    pb, out = _play(script=[(12, lambda p: p.pause()), (5000, lambda p: p.resume())],
+                    lag_warning_s=0.5, on_lag_warning=lambda line: pytest.fail(line))
+    assert list(pb.lateness_ns) == [0, 0, 0, 0] and pb.lag.max_lag_ns == 0
+
+
+# --------------------------------------------------------------------------- status line
+
+def test_status_line_renders_a_known_state():
+    from arm_rostools.play import PlayerStatus, render_status
+    s = PlayerStatus("RUNNING", BAG0 + 12_345 * MS, BAG0, 60_000 * MS, 5.0, 250 * MS)
+    assert render_status(s) == ("[RUNNING]  Bag Time 1700000012.345  Duration 12.35/60.00  "
+                                "Rate 5  Lag 0.25 s")
+    s = PlayerStatus("PAUSED", BAG0 - MS, BAG0, 60_000 * MS, 1.1 * 1.1, -5)
+    assert render_status(s) == ("[PAUSED]  Bag Time 1699999999.999  Duration 0.00/60.00  "
+                                "Rate 1.21  Lag 0.00 s")
+
+
+def test_status_line_redraws_in_place_at_its_rate_and_gives_way_to_log_lines():
+    import io
+
+    from arm_rostools.play import PlayerStatus, StatusLine
+    state = {"phase": "RUNNING"}
+    t = [100.0]
+
+    def status():
+        return PlayerStatus(state["phase"], BAG0, BAG0, 1_000 * MS, 1.0)
+
+    out = io.StringIO()
+    line = StatusLine(out, status, hz=4.0, tty=True, now=lambda: t[0])
+    running = "\r[RUNNING]  Bag Time 1700000000.000  Duration 0.00/1.00  Rate 1  Lag 0.00 s\x1b[K"
+    line.tick()
+    assert out.getvalue() == running
+    t[0] += 0.2
+    line.tick()  # 0.2 s < 0.25 s: not yet
+    assert out.getvalue() == running
+    t[0] += 0.05
+    line.tick()
+    assert out.getvalue() == running * 2
+    with line.cleared():
+        out.write("a log line\n")
+    assert out.getvalue().endswith("\r\x1b[Ka log line\n")
+    line.tick()  # at once after a log line, whatever the period
+    assert out.getvalue().endswith("a log line\n" + running)
+    state["phase"] = "DONE"
+    line.close()
+    assert out.getvalue().endswith("[DONE]  Bag Time 1700000000.000  Duration 0.00/1.00  Rate 1"
+                                   "  Lag 0.00 s\x1b[K\n")
+    end = out.getvalue()
+    line.tick()
+    line.draw()
+    assert out.getvalue() == end  # closed
+
+
+def test_no_status_line_when_not_a_terminal():
+    import io
+
+    from arm_rostools.play import PlayerStatus, StatusLine
+    out = io.StringIO()  # isatty() is False: a pipe or a file
+    line = StatusLine(out, lambda: PlayerStatus("RUNNING", BAG0, BAG0, 0, 1.0))
+    off = StatusLine(out, lambda: PlayerStatus("RUNNING", BAG0, BAG0, 0, 1.0), hz=0, tty=True)
+    for s in (line, off):
+        s.tick()
+        s.draw()
+        with s.cleared():
+            pass
+        s.close()
+        assert not s.enabled
+    assert out.getvalue() == ""
+
+
+# --------------------------------------------------------------------------- keyboard
+
+def test_key_parser_keys_and_sequences_across_reads():
+    from arm_rostools.play import KeyParser
+    p = KeyParser()
+    assert p.feed(b" ") == ["space"]
+    assert p.feed(b"\x1b[C\x1b[A\x1b[B\x1b[D") == ["right", "up", "down", "left"]
+    assert p.feed(b"\x1bOC\x1bOA") == ["right", "up"]  # application cursor mode
+    assert p.feed(b"\x1b") == [] and p.feed(b"[") == [] and p.feed(b"C ") == ["right", "space"]
+    assert p.feed(b"\x1b[1;5C") == []          # ctrl+right: another key, consumed whole
+    assert p.feed(b"\x1b[15~x") == ["x"]       # F5, then x
+    assert p.feed(b"\x1bq") == ["escape", "q"]
+    assert p.feed(b"\x1b[1;") == [] and p.feed(b"2A ") == ["space"]
+    assert p.feed(b"\n\x7f\x03") == ["enter", "backspace"]  # Ctrl-C is a signal, not a key
+
+
+def _pty():
+    import os
+    import pty
+    import termios
+    master, slave = pty.openpty()
+    return master, slave, termios.tcgetattr(slave), os
+
+
+def _wait(cond, timeout=10.0):
+    deadline = time.monotonic() + timeout
+    while not cond() and time.monotonic() < deadline:
+        time.sleep(0.01)
+    return cond()
+
+
+def test_keyboard_controls_on_a_pty_read_keys_and_restore_the_terminal():
+    import termios
+
+    from arm_rostools.play import KeyboardControls
+    master, slave, before, os = _pty()
+    keys = []
+    try:
+        controls = KeyboardControls(keys.append, fd=slave)
+        assert controls.start() and controls.active
+        lflag = termios.tcgetattr(slave)[3]
+        assert not lflag & (termios.ICANON | termios.ECHO) and lflag & termios.ISIG
+        os.write(master, b" \x1b[C\x1b")
+        os.write(master, b"[A\x1b[B")
+        assert _wait(lambda: len(keys) == 4), keys
+        assert keys == ["space", "right", "up", "down"]
+        controls.stop()
+        assert not controls.active and termios.tcgetattr(slave) == before
+        controls.stop()  # idempotent
+        assert termios.tcgetattr(slave) == before
+    finally:
+        os.close(master)
+        os.close(slave)
+
+
+def test_keyboard_controls_restore_the_terminal_on_errors():
+    import termios
+
+    from arm_rostools.play import KeyboardControls
+    master, slave, before, os = _pty()
+    try:
+        def fail(key):
+            raise RuntimeError(f"handler failed on {key}")
+
+        controls = KeyboardControls(fail, fd=slave)
+        assert controls.start()
+        os.write(master, b" ")
+        assert _wait(lambda: not controls.active)  # the thread ended ...
+        assert isinstance(controls.error, RuntimeError)
+        assert termios.tcgetattr(slave) == before  # ... and put the terminal back
+        controls.stop()
+        with pytest.raises(ValueError):
+            with KeyboardControls(lambda key: None, fd=slave) as inside:
+                assert inside.active and termios.tcgetattr(slave) != before
+                raise ValueError("an error while playing")
+        assert termios.tcgetattr(slave) == before
+    finally:
+        os.close(master)
+        os.close(slave)
+
+
+def test_keyboard_controls_need_a_terminal():
+    import os
+
+    from arm_rostools.play import KeyboardControls
+    r, w = os.pipe()
+    try:
+        controls = KeyboardControls(lambda key: None, fd=r)
+        assert controls.start() is False and not controls.active
+        controls.stop()
+    finally:
+        os.close(r)
+        os.close(w)
+
+
+@pytest.mark.ros
+def test_keys_make_the_same_calls_as_the_services(monkeypatch):
+    """SPACE, RIGHT, UP, DOWN through TracePlayer.handle_key: pause state, one message per
+    step, the rate parameter (as ~/set_parameters) by rosbag2's factors 1.1 and 0.9."""
+    from rclpy.parameter import Parameter
+    src = pl.PlaySource("mem", [pl.TopicInfo("/a", "std_msgs/msg/String")], _messages(), BAG0)
+    with DomainLease() as lease, _ros(lease.domain_id, monkeypatch) as (node, _):
+        player = pl.TracePlayer("keys_player", source=src, context=node.context,
+                                parameter_overrides=[Parameter("start_paused", value=True)])
+        try:
+            assert player.status().phase == "WAITING"
+            player.start()
+            assert player.playback.started.wait(10)
+            assert player.status().phase == "PAUSED"
+            ok, text = player.handle_key("right")
+            assert ok and text == f"played /a at {BAG0} ns" and player.playback.published["/a"] == 1
+            assert player.handle_key("right")[0] and player.playback.published["/a"] == 2
+            assert player.status().bag_time_ns == BAG0 + 10 * MS  # the clock moved to it
+            assert player.handle_key("up") == (True, "rate 1.1")
+            assert player.get_parameter("rate").value == pytest.approx(1.1)
+            assert player.handle_key("down") == (True, "rate 0.99")
+            assert player.get_parameter("rate").value == pytest.approx(0.99)
+            assert player.playback.clock.rate == pytest.approx(0.99)
+            assert player.handle_key("x") is None and player.handle_key("left") is None
+            assert player.handle_key("space") == (True, "playing")
+            assert not player.playback.is_paused()
+            assert player.handle_key("right") == (False, "play next: not paused")
+            assert player.handle_key("space") == (True, "paused")
+        finally:
+            player.stop()
+            player.join(10)
+            player.destroy_node()
+
+
+@pytest.mark.ros
+def test_node_logs_the_lag_warning_and_summarises_the_lag(monkeypatch, capfd):
+    """The node's lag warning goes to its logger (stderr), its summary has the largest lag:
+    a publisher whose every publish takes 30 ms of fake time for messages 10 ms apart."""
+    from rclpy.parameter import Parameter
+    timer = FakeTimer()
+    msgs = _messages([10 * k for k in range(20)])
+    src = pl.PlaySource("mem", [pl.TopicInfo("/a", "std_msgs/msg/String")], msgs, BAG0)
+    with DomainLease() as lease, _ros(lease.domain_id, monkeypatch) as (node, _):
+        player = pl.TracePlayer(
+            "lag_player", source=src, context=node.context, timer=timer,
+            parameter_overrides=[Parameter("lag_warning_threshold", value=0.05)])
+
+        class Slow:
+            def publish(self, data):
+                timer.t += 30 * MS
+
+        player._topic_pubs["/a"] = Slow()
+        try:
+            player.start()
+            assert player.done.wait(30)
+            summary = player.summary()
+        finally:
+            player.stop()
+            player.join(10)
+            player.destroy_node()
+    err = capfd.readouterr().err
+    assert "[lag_player]: playback is 0.06 s behind its clock at rate 1" in err
+    assert err.count("behind its clock") == 1  # rate-limited: 0.6 s of fake time
+    assert ("lag behind the clock: max 380.0 ms; 17 messages more than 0.05 s late "
+            "(1 warnings); they keep up with about rate 0.33") in summary
+
+
+@pytest.mark.ros
+def test_bad_status_and_lag_parameters_are_one_line_errors(monkeypatch):
+    from rclpy.parameter import Parameter
+    src = pl.PlaySource("mem", [pl.TopicInfo("/a", "std_msgs/msg/String")], _messages(), BAG0)
+    with DomainLease() as lease, _ros(lease.domain_id, monkeypatch) as (node, _):
+        for name, value in (("status_hz", -1.0), ("lag_warning_threshold", -0.5)):
+            with pytest.raises(ParameterError) as err:
+                pl.TracePlayer("bad_player", source=src, context=node.context,
+                               parameter_overrides=[Parameter(name, value=value)])
+            assert name in str(err.value) and "\n" not in str(err.value)
+
+
+def test_cli_options_for_status_lag_and_keys(capsys):
+    from arm_bringup.cli.main import build_parser
+    from arm_rostools.cli.play import parameters_from_args
+    params = parameters_from_args(build_parser().parse_args(
+        ["play", "bag", "--lag-warning", "2", "--status-hz", "0",
+         "--disable-keyboard-controls"]))
+    assert (params["lag_warning_threshold"], params["status_hz"],
+            params["disable_keyboard_controls"]) == (2.0, 0.0, True)
+    params = parameters_from_args(build_parser().parse_args(["play", "bag"]))
+    assert (params["lag_warning_threshold"], params["status_hz"],
+            params["disable_keyboard_controls"]) == (0.5, 4.0, False)
+    for bad in (["--lag-warning", "-1"], ["--status-hz", "-2"], ["--status-hz", "fast"]):
+        with pytest.raises(SystemExit) as exit_:
+            build_parser().parse_args(["play", "bag", *bad])
+        assert exit_.value.code == 2
+        lines = capsys.readouterr().err.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("arm play: error: "), lines
+
+
+class _PtyReader:
+    """Everything a child writes to the pty, read in a thread (a full pty would block it)."""
+
+    def __init__(self, master: int) -> None:
+        import os
+        self._os, self.master, self.data = os, master, bytearray()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        while True:
+            try:
+                chunk = self._os.read(self.master, 4096)
+            except OSError:  # the child closed its side
+                return
+            if not chunk:
+                return
+            self.data += chunk
+
+    def text(self) -> str:
+        return bytes(self.data).decode(errors="replace")
+
+
+@pytest.mark.ros
+def test_live_keyboard_and_status_line_on_a_terminal(tmp_path, monkeypatch):
+    """`python -m arm_rostools.play` with stdin and stdout on a pty: keys pause, step and
+    change the rate as the services do, a status line is redrawn in place, and the terminal's
+    settings are restored on SIGINT."""
+    import signal
+    import termios
+
+    from rcl_interfaces.srv import GetParameters
+    from std_srvs.srv import Trigger
+
+    payloads = _write_bag(tmp_path / "bag", n=20, period_ms=1000.0)  # 19 s: outlives the test
+    master, slave, before, os = _pty()
+    with DomainLease() as lease, _ros(lease.domain_id, monkeypatch) as (node, ex):
+        got = []
+        node.create_subscription(_jt(), "/inceptor/collective", got.append, _reliable(),
+                                 raw=True)
+
+        def rate():
+            r = _call(node, ex, GetParameters, "/player/get_parameters",
+                      GetParameters.Request(names=["rate"]))
+            return r.values[0].double_value
+
+        def paused():
+            return _call(node, ex, Trigger, "/player/is_paused").success
+
+        proc = subprocess.Popen(_player_cmd(tmp_path / "bag", start_paused=True,
+                                            wait_for_subscribers=1),
+                                env=ros_environment(lease.domain_id), stdin=slave,
+                                stdout=slave, stderr=slave)
+        reader = _PtyReader(master)
+        try:
+            # the keys are read once the player has put the terminal in non-canonical mode
+            assert _wait(lambda: not termios.tcgetattr(slave)[3] & termios.ICANON, 30.0), \
+                reader.text()
+            assert paused()
+            os.write(master, b"\x1b[C")
+            assert _spin_until(ex, lambda: len(got) == 1, 10.0), reader.text()
+            os.write(master, b"\x1b[C")
+            assert _spin_until(ex, lambda: len(got) == 2, 10.0)
+            _spin_until(ex, lambda: False, 0.3)  # a step publishes one message, no more
+            assert got == payloads[:2]
+            os.write(master, b"\x1b[A")
+            assert _spin_until(ex, lambda: abs(rate() - 1.1) < 1e-9, 10.0)
+            os.write(master, b"\x1b[B")
+            assert _spin_until(ex, lambda: abs(rate() - 0.99) < 1e-9, 10.0)
+            os.write(master, b" ")
+            assert _spin_until(ex, lambda: not paused(), 10.0)
+            assert _wait(lambda: "[RUNNING]" in reader.text(), 10.0), reader.text()
+            proc.send_signal(signal.SIGINT)
+            code = proc.wait(30)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+    after = termios.tcgetattr(slave)
+    os.close(slave)
+    reader._thread.join(5)
+    os.close(master)
+    text = reader.text()
+    assert code == 0, text
+    assert after == before  # echo and line editing are back
+    assert "Press SPACE for Pause/Resume" in text and "Press CURSOR_RIGHT" in text
+    assert "\r[PAUSED]  Bag Time 1700000000.000  Duration 0.00/19.00  Rate 1  Lag" in text
+    assert "Rate 1.1  " in text and "Rate 0.99  " in text
+    assert "\r[STOPPED]" in text and "(rate 0.99, stopped)" in text
+    assert "Traceback" not in text
+
+
+@pytest.mark.ros
+def test_live_no_status_line_and_no_keys_when_piped(tmp_path, monkeypatch):
+    """stdout and stdin not terminals (as under `arm run`): no status line, no key help; and a
+    terminal on stdin with disable_keyboard_controls (--disable-keyboard-controls) is left
+    alone."""
+    import signal
+    import termios
+
+    from std_srvs.srv import Trigger
+    _write_bag(tmp_path / "bag", n=5, period_ms=2.0)
+    master, slave, before, os = _pty()
+    try:
+        with DomainLease() as lease, _ros(lease.domain_id, monkeypatch) as (node, ex):
+            env = ros_environment(lease.domain_id)
+            piped = subprocess.run(_player_cmd(tmp_path / "bag"), env=env, capture_output=True,
+                                   text=True, timeout=60, stdin=subprocess.DEVNULL)
+            proc = subprocess.Popen(_player_cmd(tmp_path / "bag", start_paused=True,
+                                                disable_keyboard_controls=True),
+                                    env=env, stdin=slave, stdout=subprocess.PIPE,
+                                    stderr=subprocess.PIPE, text=True)
+            try:
+                # a service answers once the process spins, i.e. after it set up (or not)
+                # the keyboard controls
+                assert _call(node, ex, Trigger, "/player/is_paused", timeout=30).success
+                untouched = termios.tcgetattr(slave) == before
+                proc.send_signal(signal.SIGINT)
+                out, err = proc.communicate(timeout=30)
+            finally:
+                if proc.poll() is None:
+                    proc.kill()
+                    proc.wait()
+    finally:
+        os.close(master)
+        os.close(slave)
+    assert piped.returncode == 0, piped.stderr
+    assert "/inceptor/collective: 5" in piped.stdout
+    assert "\r" not in piped.stdout and "[RUNNING]" not in piped.stdout
+    assert "Press SPACE" not in piped.stderr and "behind its clock" not in piped.stderr
+    assert proc.returncode == 0, err
+    assert untouched and "Press SPACE" not in err

@@ -12,11 +12,29 @@ SIGINT/SIGTERM.
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from pathlib import Path
 
-from ..play.defaults import DEFAULT_CLOCK_HZ, DEFAULT_NODE_NAME  # not the node: no rclpy
+# the defaults, not the node: building the parser does not import rclpy
+from ..play.defaults import (
+    DEFAULT_CLOCK_HZ,
+    DEFAULT_LAG_WARNING_S,
+    DEFAULT_NODE_NAME,
+    DEFAULT_STATUS_HZ,
+)
 from . import args as argtypes
+
+
+def _non_negative_hz(text: str) -> float:
+    """A frequency >= 0 [Hz] (0: off), worded as :mod:`.args`' numbers."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not (math.isfinite(value) and value >= 0):
+        raise argparse.ArgumentTypeError(f"must be a non-negative number, got {text!r}")
+    return value
 
 
 def register(subparsers) -> None:
@@ -25,9 +43,12 @@ def register(subparsers) -> None:
         "play", help="play a bag or a collective log (like `ros2 bag play`)",
         description="Publish the recorded messages of a bag directory, a bare .mcap file or a "
                     "collective-lever CSV log (imported on the fly) in log-time order with the "
-                    "recorded QoS, like `ros2 bag play`. Services ~/pause, ~/resume, "
-                    "~/toggle_paused, ~/is_paused, ~/play_next, ~/stop (std_srvs/Trigger); "
-                    "the playback rate is the dynamic parameter 'rate'.")
+                    "recorded QoS, like `ros2 bag play`. Services /player/pause, "
+                    "/player/resume, /player/toggle_paused, /player/is_paused, "
+                    "/player/play_next, /player/stop (std_srvs/Trigger); the playback rate is "
+                    "the dynamic parameter 'rate'. In a terminal: a status line, and the keys "
+                    "SPACE (pause/resume), RIGHT (play next while paused), UP/DOWN (rate "
+                    "+/-10 %).")
     p.add_argument("input", metavar="BAG_OR_CSV", type=Path,
                    help="bag directory, bare .mcap file, or .csv collective log")
     p.add_argument("-r", "--rate", type=argtypes.positive_float, default=1.0, metavar="R",
@@ -58,8 +79,18 @@ def register(subparsers) -> None:
     p.add_argument("--qos-keep-all", action="store_true", help="offer keep-all history")
     p.add_argument("--import-rate", type=argtypes.positive_float, default=1000.0, metavar="HZ",
                    help="resampling rate of a CSV log (default 1000)")
+    p.add_argument("--lag-warning", type=argtypes.seconds, default=DEFAULT_LAG_WARNING_S,
+                   metavar="S",
+                   help="warn when publishing falls more than S seconds behind the clock "
+                        f"(0: never; default {DEFAULT_LAG_WARNING_S:g})")
+    p.add_argument("--status-hz", type=_non_negative_hz, default=DEFAULT_STATUS_HZ,
+                   metavar="HZ",
+                   help="redraw the status line on a terminal HZ times a second (0: no status "
+                        f"line; default {DEFAULT_STATUS_HZ:g})")
+    p.add_argument("--disable-keyboard-controls", action="store_true",
+                   help="do not read keys from the terminal (as rosbag2's option)")
     p.add_argument("--node-name", default=DEFAULT_NODE_NAME,
-                   help=f"node name (default {DEFAULT_NODE_NAME})")
+                   help=f"node name (default {DEFAULT_NODE_NAME}); the services follow it")
     p.set_defaults(func=cmd_play)
 
 
@@ -75,6 +106,8 @@ def parameters_from_args(args: argparse.Namespace) -> dict:
         "wait_for_subscribers_timeout": float(args.wait_timeout),
         "qos_reliable": bool(args.qos_reliable), "qos_depth": int(args.qos_depth),
         "qos_keep_all": bool(args.qos_keep_all), "import_rate_hz": float(args.import_rate),
+        "lag_warning_threshold": float(args.lag_warning), "status_hz": float(args.status_hz),
+        "disable_keyboard_controls": bool(args.disable_keyboard_controls),
     }
 
 

@@ -6,8 +6,10 @@ The node holds what needs ROS: the publishers (recorded serialized bytes, unchan
 QoS :func:`arm_rostools.qos_adapt.adapt_offer_to_recorded_offers` derives from the recorded
 offers), ``/clock``, the std_srvs control services and the dynamic ``rate`` parameter, and the
 play thread that runs the ROS-free :class:`~.playback.Playback` after the subscriber wait and
-before the acknowledgement wait. Behaviour, services, QoS and timing:
-``docs/rostools/player.md``.
+before the acknowledgement wait. :func:`run_player` adds what a process on a terminal has:
+the status line (:mod:`.status`) and the keyboard controls (:mod:`.keyboard`), whose keys
+make the same calls as the services (:meth:`TracePlayer.handle_key`). Behaviour, services,
+QoS and timing: ``docs/rostools/player.md``.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ import signal
 import sys
 import threading
 import time
+from collections import deque
 from collections.abc import Callable
 from typing import Any
 
@@ -29,8 +32,17 @@ from ..errors import MessageTypeError, ParameterError, RosToolsError
 from ..msgtypes import message_class
 from .clock import NS_PER_S
 from .defaults import DEFAULT_CLOCK_HZ, DEFAULT_NODE_NAME
+from .keyboard import (
+    BINDINGS,
+    DECREASE_RATE_FACTOR,
+    INCREASE_RATE_FACTOR,
+    KEY_HELP,
+    KeyboardControls,
+)
+from .lag import DEFAULT_LAG_WARNING_S
 from .playback import Playback, PlayOptions
 from .source import PlayMessage, PlaySource, check_topics, load_source
+from .status import DEFAULT_STATUS_HZ, PlayerStatus, StatusLine
 from .timer import DEFAULT_SPIN_US, SpinTimer
 
 __all__ = ["DEFAULT_CLOCK_HZ", "DEFAULT_NODE_NAME", "PUBLISH_RETRY_LIMIT_S", "SWITCH_INTERVAL_S",
@@ -98,7 +110,9 @@ class TracePlayer(Node):
     Construction reads the parameters and the input (errors: ``BagError``, ``LogFormatError``,
     :class:`PlayerError`, ``ParameterError``: all one line), creates publishers and services;
     :meth:`start` starts the play thread (subscriber wait, playback, ack wait); :attr:`done` is
-    set when it has finished. ``source=`` passes an already loaded :class:`PlaySource`.
+    set when it has finished. ``source=`` passes an already loaded :class:`PlaySource`;
+    ``timer=`` the play loop's steady clock and waits (default a :class:`SpinTimer`; tests
+    pass a fake one).
     """
 
     #: name -> (default, description)
@@ -122,10 +136,15 @@ class TracePlayer(Node):
         "spin_threshold_us": (DEFAULT_SPIN_US, "spin-wait this long before a due time [us]; "
                                                "0: adapt to the measured wake-up latency"),
         "play_next_timeout": (5.0, "how long ~/play_next waits for the play thread [s]"),
+        "lag_warning_threshold": (DEFAULT_LAG_WARNING_S, "warn when publishing is this far "
+                                  "behind the clock [s]; 0: never"),
+        "status_hz": (DEFAULT_STATUS_HZ, "redraws per second of the status line on a "
+                                         "terminal [Hz]; 0: no status line"),
+        "disable_keyboard_controls": (False, "do not read keys from a terminal on stdin"),
     }
 
     def __init__(self, node_name: str = DEFAULT_NODE_NAME, *, source: PlaySource | None = None,
-                 **kwargs) -> None:
+                 timer: Any = None, **kwargs) -> None:
         super().__init__(node_name, **kwargs)
         from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
         from rclpy.impl.implementation_singleton import rclpy_implementation
@@ -161,6 +180,13 @@ class TracePlayer(Node):
         spin_us = float(p["spin_threshold_us"])
         if not (math.isfinite(spin_us) and spin_us >= 0):
             raise ParameterError("spin_threshold_us must be >= 0")
+        self.status_hz = float(p["status_hz"])
+        if not (math.isfinite(self.status_hz) and self.status_hz >= 0):
+            raise ParameterError(f"status_hz must be >= 0 Hz, got {self.status_hz}")
+        self.keyboard_controls = not bool(p["disable_keyboard_controls"])
+        #: the process's status line (set by :func:`run_player` on a terminal): log lines
+        #: erase it first
+        self.status_line: StatusLine | None = None
 
         if source is None:
             if not p["bag"]:
@@ -188,10 +214,13 @@ class TracePlayer(Node):
         if self.clock_hz > 0 or self.clock_on_messages:
             self._clock_pub = self.create_publisher(Clock, "/clock", qos_adapt.clock_qos())
 
+        if timer is None:
+            timer = SpinTimer(int(spin_us * 1000) if spin_us > 0 else None)
         self.playback = Playback(source.messages, self.options, self._publish,
-                                 start_time_ns=source.start_time_ns,
-                                 timer=SpinTimer(int(spin_us * 1000) if spin_us > 0 else None),
-                                 on_clock=self._publish_clock if self.clock_on_messages else None)
+                                 start_time_ns=source.start_time_ns, timer=timer,
+                                 on_clock=self._publish_clock if self.clock_on_messages else None,
+                                 lag_warning_s=float(p["lag_warning_threshold"]),
+                                 on_lag_warning=self._warn)
         if self.clock_hz > 0:
             from rclpy.clock import Clock as RclClock
             from rclpy.clock import ClockType
@@ -247,6 +276,63 @@ class TracePlayer(Node):
         if self.playback.started.is_set() and not self.playback.finished.is_set():
             self._publish_clock(self.playback.clock.now())
 
+    def _log(self, level: str, line: str) -> None:
+        """A log line that does not garble the status line (erased first, redrawn later)."""
+        log = getattr(self.get_logger(), level)
+        if self.status_line is None:
+            log(line)
+            return
+        with self.status_line.cleared():
+            log(line)
+
+    def _warn(self, line: str) -> None:
+        self._log("warning", line)
+
+    # ---- status line and keyboard controls
+    def status(self) -> PlayerStatus:
+        """The playback's state now, for the status line."""
+        pb = self.playback
+        if self.done.is_set():
+            phase = "STOPPED" if pb.stopped else "DONE"
+        elif not pb.started.is_set():
+            phase = "WAITING"
+        elif pb.finished.is_set():
+            phase = "ENDING"
+        elif pb.delaying:
+            phase = "DELAYED"
+        elif pb.is_paused():
+            phase = "PAUSED"
+        else:
+            phase = "RUNNING"
+        if phase in ("RUNNING", "PAUSED"):
+            bag_time = min(pb.clock.now(), pb.end_time_ns)
+        elif phase in ("WAITING", "DELAYED") or pb.last_log_time_ns is None:
+            bag_time = pb.starting_time_ns  # the clock runs, but playback has not begun
+        else:
+            bag_time = pb.last_log_time_ns
+        return PlayerStatus(phase, bag_time, pb.bag_start_ns, pb.end_time_ns - pb.bag_start_ns,
+                            pb.clock.rate, pb.lag_ns() if phase == "RUNNING" else 0)
+
+    def handle_key(self, key: str) -> tuple[bool, str] | None:
+        """Do what ``key`` is bound to (:data:`.keyboard.BINDINGS`) with the calls the
+        services and the ``rate`` parameter make; returns (done, what happened in one line),
+        or None for an unbound key. Call it from the executor's thread, as a service."""
+        action = BINDINGS.get(key)
+        if action == "toggle_paused":
+            return self._srv_toggle_paused()
+        if action == "play_next":
+            ok, message = self._play_next()
+            return ok, (f"played {message}" if ok else f"play next: {message}")
+        if action in ("increase_rate", "decrease_rate"):
+            from rclpy.parameter import Parameter
+            factor = INCREASE_RATE_FACTOR if action == "increase_rate" else DECREASE_RATE_FACTOR
+            rate = self.playback.clock.rate * factor
+            # through the parameter, so that ~/get_parameters reports the rate the keys set
+            result = self.set_parameters([Parameter("rate", value=rate)])[0]
+            return result.successful, (f"rate {rate:.3g}" if result.successful
+                                       else f"rate not changed: {result.reason}")
+        return None
+
     # ---- services: handlers return (success, message) for std_srvs/Trigger
     def _state(self) -> str:
         return "paused" if self.playback.is_paused() else "playing"
@@ -294,7 +380,7 @@ class TracePlayer(Node):
     # ---- lifecycle
     def start(self) -> None:
         """Start the play thread (subscriber wait, playback, acknowledgement wait)."""
-        self._thread = threading.Thread(target=self._run, name="trace_player", daemon=True)
+        self._thread = threading.Thread(target=self._run, name="player_playback", daemon=True)
         self._thread.start()
 
     def stop(self) -> None:
@@ -379,6 +465,7 @@ class TracePlayer(Node):
         if self._clock_pub is not None:
             lines.append(f"  /clock: {self.clock_published}")
         lines.append(f"  publish-time jitter: {pb.jitter()}")
+        lines.append(f"  {pb.lag.summary()}")
         if self.publish_retries:
             lines.append(f"  publishes retried after the keep-all history was full: "
                          f"{self.publish_retries} (flow control, nothing lost)")
@@ -393,11 +480,50 @@ class _Stopped(Exception):
 
 # --------------------------------------------------------------------------- processes
 
+def _start_keyboard(node: TracePlayer, status: StatusLine,
+                    fd: int | None) -> KeyboardControls | None:
+    """Keyboard controls on terminal ``fd`` (default stdin), or None if it is not one. Keys
+    are run on the executor's thread (a guard condition), like service requests, so a key and
+    a service never act at the same time."""
+    pending: deque[str] = deque()
+
+    def run_keys() -> None:
+        while pending:
+            result = node.handle_key(pending.popleft())
+            if result is None:
+                continue
+            done, text = result
+            if done and status.enabled:
+                status.draw()  # the new state is the feedback
+            else:
+                node._log("info", text)
+
+    guard = node.create_guard_condition(run_keys)
+
+    def on_key(key: str) -> None:
+        if key in BINDINGS:
+            pending.append(key)
+            guard.trigger()
+
+    keys = KeyboardControls(on_key, fd)
+    if not keys.start():
+        node.destroy_guard_condition(guard)
+        return None
+    for line in KEY_HELP:
+        node._log("info", line)
+    return keys
+
+
 def run_player(node_kwargs: dict | None = None, *, args: list[str] | None = None,
-               source: PlaySource | None = None, out=None) -> int:
+               source: PlaySource | None = None, out=None,
+               keys_fd: int | None = None) -> int:
     """Init rclpy, run a :class:`TracePlayer` to the end, shut down; returns the exit code.
 
     Input errors propagate (the caller prints them). SIGINT/SIGTERM stop playback cleanly.
+    When ``out`` (default stdout) is a terminal, a status line is redrawn on it; when stdin
+    (or ``keys_fd``) is one, keys control playback (:mod:`.keyboard`), unless the parameter
+    ``disable_keyboard_controls`` is set. The terminal's settings are restored however this
+    ends.
     """
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
@@ -417,24 +543,38 @@ def run_player(node_kwargs: dict | None = None, *, args: list[str] | None = None
     rclpy.init(args=args, context=context, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     executor = None
+    status: StatusLine | None = None
+    keys: KeyboardControls | None = None
     try:
         node = TracePlayer(source=source, context=context, **(node_kwargs or {}))
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(node)
+        status = StatusLine(out, node.status, node.status_hz)
+        if status.enabled:
+            node.status_line = status
+        if node.keyboard_controls:
+            keys = _start_keyboard(node, status, keys_fd)
         node.start()
+        # Few wake-ups: each spin_once is Python work competing with the play thread for the
+        # GIL. The play thread triggers a guard condition when it is done, keys trigger one;
+        # a signal is seen within one timeout, the status line redrawn about once per timeout.
+        timeout = min(0.25, status.period_s)
         while not node.done.is_set():
             if stop.is_set():
                 node.stop()
-            # Few wake-ups: each spin_once is Python work competing with the play thread for
-            # the GIL. The play thread triggers a guard condition when it is done; a signal is
-            # seen within one timeout.
-            executor.spin_once(timeout_sec=0.25)
+            executor.spin_once(timeout_sec=timeout)
+            status.tick()
         node.join()
+        status.close()
         print(node.summary(), file=out, flush=True)
         if node.error:
             print(f"{node.get_name()}: error: {node.error}", file=sys.stderr, flush=True)
         return node.exit_code
     finally:
+        if keys is not None:
+            keys.stop()
+        if status is not None:
+            status.close()
         if node is not None:
             node.stop()
             node.join(5.0)

@@ -5,8 +5,9 @@ schedule on a :class:`~.clock.PlaybackClock` (rate, start offset, delay, pause/r
 loop) and calls ``publish`` for each one from the thread running :meth:`Playback.run`; the
 node (:mod:`.node`) supplies the rclpy publishers and the services that call its control
 methods. Keeping it free of rclpy lets the tests drive it on fake time, message by message.
-Every scheduled publish records its lateness (:class:`JitterStats`). The behaviour, as rosbag2
-Jazzy's player, is specified in ``docs/rostools/player.md``.
+Every scheduled publish records its lateness (:class:`JitterStats`) and hands it to a
+:class:`~.lag.LagMonitor` (the warning when publishing falls behind the clock). The behaviour,
+as rosbag2 Jazzy's player, is specified in ``docs/rostools/player.md``.
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ from typing import Any
 
 from ..errors import ParameterError
 from .clock import NS_PER_S, PlaybackClock, check_rate
+from .lag import DEFAULT_LAG_WARNING_S, LagMonitor
 from .source import PlayMessage
 from .timer import SpinTimer
 
@@ -105,12 +107,16 @@ class Playback:
     (``clock_publish_on_topic_publish``). Control methods (pause, resume, toggle_paused,
     set_rate, play_next/request_step, stop) are thread-safe. ``timer`` supplies
     ``now()`` and ``wait_until(deadline, event)``; tests pass a fake one.
+    ``on_lag_warning(line)`` is called from the play thread when a publish is more than
+    ``lag_warning_s`` [s] behind the clock (rate-limited; :attr:`lag` has the statistics).
     """
 
     def __init__(self, messages: Sequence[PlayMessage], options: PlayOptions | None = None,
                  publish: Callable[[PlayMessage], Any] = lambda m: None, *,
                  start_time_ns: int | None = None, timer: Any = None,
-                 on_clock: Callable[[int], Any] | None = None) -> None:
+                 on_clock: Callable[[int], Any] | None = None,
+                 lag_warning_s: float = DEFAULT_LAG_WARNING_S,
+                 on_lag_warning: Callable[[str], Any] | None = None) -> None:
         self.options = options or PlayOptions()
         self.options.validate()
         self._messages = list(messages)
@@ -119,6 +125,8 @@ class Playback:
             raise ValueError("messages are not in log-time order")
         base = start_time_ns if start_time_ns is not None else (self._times[0] if self._times
                                                                 else 0)
+        self.bag_start_ns = int(base)
+        self.end_time_ns = max(self.bag_start_ns, self._times[-1] if self._times else 0)
         self.starting_time_ns = int(base) + round(self.options.start_offset_s * NS_PER_S)
         self._first = bisect.bisect_left(self._times, self.starting_time_ns)
         self._publish = publish
@@ -132,7 +140,13 @@ class Playback:
         self._steps: list[StepRequest] = []
         self.published: Counter[str] = Counter()
         self.lateness_ns = array("q")
+        self.lag = LagMonitor(self.clock, lag_warning_s, on_lag_warning)
         self.loops_started = 0
+        #: the due time [steady ns] of the message the play thread waits for or publishes
+        #: (None while paused or between messages), for :meth:`lag_ns` from other threads
+        self._pending_due: int | None = None
+        self.last_log_time_ns: int | None = None
+        self.delaying = False
         self.started = threading.Event()
         self.finished = threading.Event()
 
@@ -193,6 +207,13 @@ class Playback:
     def jitter(self) -> JitterStats:
         return jitter_stats(self.lateness_ns)
 
+    def lag_ns(self) -> int:
+        """How far publishing is behind the clock now [ns of wall time]: 0 while on time or
+        paused, else since when the pending message was due (it grows while a publish
+        blocks, which the per-publish lateness only shows once it returns)."""
+        due = self._pending_due
+        return max(0, self.timer.now() - due) if due is not None else 0
+
     # ---- the loop (one thread)
     def _take_step(self) -> StepRequest | None:
         with self._lock:
@@ -215,6 +236,7 @@ class Playback:
                 step._finish(None)  # resumed meanwhile: rosbag2 refuses play_next when playing
                 continue
             due = self.clock.steady_time_of(message.log_time_ns)
+            self._pending_due = due
             if self.timer.wait_until(due, self._wake):
                 return "due", due, None
 
@@ -222,7 +244,9 @@ class Playback:
         if self._on_clock is not None:
             self._on_clock(message.log_time_ns)
         self._publish(message)
+        self._pending_due = None
         self.published[message.topic] += 1
+        self.last_log_time_ns = message.log_time_ns
 
     def run(self) -> None:
         """Play until the end (or forever with ``loop``) or :meth:`stop`. Blocks."""
@@ -234,7 +258,9 @@ class Playback:
         try:
             while not self._stop.is_set():
                 if delay_ns > 0:
+                    self.delaying = True
                     self.timer.wait_until(self.timer.now() + delay_ns, self._stop)
+                    self.delaying = False
                     if self._stop.is_set():
                         break
                 self.clock.jump(self.starting_time_ns)
@@ -243,9 +269,12 @@ class Playback:
                     message = self._messages[i]
                     how, due, step = self._wait_for(message)
                     if how == "stop":
+                        self._pending_due = None
                         break
                     if how == "due":
-                        self.lateness_ns.append(self.timer.now() - due)
+                        now = self.timer.now()
+                        self.lateness_ns.append(now - due)
+                        self.lag.observe(now, now - due, message.log_time_ns)
                         self._emit(message)
                     else:
                         self._emit(message)
@@ -262,5 +291,7 @@ class Playback:
                 if not self.options.loop:
                     break
         finally:
+            self._pending_due = None
+            self.delaying = False
             self.finished.set()
             self._fail_steps()
