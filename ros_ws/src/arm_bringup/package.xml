@@ -29,6 +29,8 @@
   <exec_depend>python3-tqdm</exec_depend>
   <exec_depend>python3-dask</exec_depend>
   <exec_depend>python3-distributed</exec_depend>
+  <!-- arm_bringup.testing: pipeline_fixture is a pytest fixture -->
+  <exec_depend>python3-pytest</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -38,6 +38,7 @@ from arm_rostools.ros_env import DomainLease
 from .compile import ensure_compiled
 from .errors import ArmBringupError
 from .inputs import read_collective
+from .launch.pipeline import RECORDER_NODE, player_node, recorder_node, stage_nodes
 from .monitor import RunMonitor
 from .progress import Progress
 from .run_stats import RunStats, analyse, latency_lines
@@ -45,7 +46,6 @@ from .stages import PIPELINE, Pipeline, run_metadata
 from .stages import settings as run_settings
 from .supervisor import RunSupervisor, State, Timeouts, Verdict
 
-RECORDER_NODE = "arm_recorder"
 #: Seconds between two polls of the run's supervisor.
 POLL_S = 0.05
 
@@ -105,26 +105,10 @@ def build_graphs(input_path: Path, output: Path, rate: float, settings: Mapping[
     """(pipeline graph: recorder and stage nodes, player graph), started in that order;
     ``metadata``: a YAML file of the bag's custom metadata (what ``arm process`` writes in
     its bags)."""
-    custom = ["--custom-data-file", str(metadata)] if metadata else []
-    # stopped after the stages: their last samples (acknowledged before they exit) reach it
-    recorder = NodeSpec("recorder", module="arm_rostools.record",
-                        args=[*pipeline.topics(), "-o", str(output), *custom], rename=False,
-                        stop_last=True)
-    stages = [NodeSpec(entry.name, **entry.node_launch(),
-                       parameters=entry.parameters_for(settings)) for entry in pipeline.entries]
-    # "shutdown": the player ends by itself once its last samples are acknowledged; a
-    # non-zero exit fails the run (the exit-code policy: arm_bringup.supervisor)
-    player = NodeSpec("player", module="arm_rostools.play", on_exit="shutdown",
-                      parameters={"bag": str(input_path), "rate": float(rate),
-                                  # the first stage and the recorder
-                                  "wait_for_subscribers": 2,
-                                  "wait_for_subscribers_timeout": 60.0,
-                                  # a slower stage still holds unacknowledged samples when
-                                  # playback ends: the player must stay until it took them
-                                  "wait_acked_timeout": 3600.0,
-                                  # 1 kHz needs ~1 ms precision, not the default 0.3 ms
-                                  # spin-wait (30 % of a core the stages need)
-                                  "spin_threshold_us": 50.0})
+    recorder = recorder_node(output, pipeline, metadata_file=metadata)
+    stages = stage_nodes(settings, pipeline)
+    # the first stage and the recorder
+    player = player_node(input_path, rate, subscribers=2)
     return (Graph([recorder, *stages], name="arm run"),
             Graph([player], name="arm run player"))
 

@@ -20,18 +20,27 @@ from . import args as argtypes
 EXIT_BAD_INPUT = 2
 
 
-DESCRIPTION = ("Start every node of GRAPH (YAML, see docs/rostools/launch.md) as a separate "
-               "process with localhost discovery and one ROS_DOMAIN_ID; forward their output "
-               "prefixed with [node]; when a node dies, stop the others and exit 1 naming it. "
-               "Ctrl-C stops all nodes (exit 130).")
+DESCRIPTION = ("Start every node of GRAPH (a YAML graph file, or a Python launch description: "
+               "a .py file or module defining generate_graph(**arguments), given NAME:=VALUE "
+               "arguments; see docs/rostools/launch.md) as a separate process with localhost "
+               "discovery and one ROS_DOMAIN_ID; forward their output prefixed with [node]; "
+               "when a node dies, stop the others and exit 1 naming it. Ctrl-C stops all nodes "
+               "(exit 130).")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The options of the command, shared by `arm launch` and ``python -m
     arm_rostools.launch`` so the two can never drift apart."""
-    p.add_argument("graph", metavar="GRAPH.yaml", help="graph file")
+    p.add_argument("graph", metavar="GRAPH",
+                   help="graph file (YAML), or a Python description (.py file or module, e.g. "
+                        "arm_bringup.launch.pipeline)")
+    p.add_argument("arguments", nargs="*", metavar="NAME:=VALUE",
+                   help="launch arguments of a Python description")
+    p.add_argument("--show-args", action="store_true",
+                   help="print a Python description's launch arguments and their defaults")
     p.add_argument("--domain-id", type=argtypes.domain_id, default=None, metavar="N",
-                   help="ROS_DOMAIN_ID to use (default: lease a free one and print it)")
+                   help="ROS_DOMAIN_ID to use (default: $ROS_DOMAIN_ID when set, else lease a "
+                        "free one and print it)")
     p.add_argument("--sigint-timeout", type=argtypes.seconds, default=10.0, metavar="S",
                    help="seconds a node gets to exit after SIGINT before SIGTERM (default 10)")
     p.add_argument("--sigterm-timeout", type=argtypes.seconds, default=5.0, metavar="S",
@@ -48,10 +57,19 @@ def register(subparsers) -> None:
 
 def cmd_launch(args: argparse.Namespace) -> int:
     """Start the graph file's nodes and supervise them until one dies or Ctrl-C."""
-    from ..launch import Graph, launch  # the launcher: yaml, entry points; not for --help
+    from ..launch import launch  # the launcher: yaml, entry points; not for --help
+    from ..launch.description import describe_arguments, load_description, parse_arguments
 
-    graph = Graph.from_yaml(args.graph)  # GraphError (one line, file named) before any start
-    return launch(graph, domain_id=args.domain_id, sigint_timeout=args.sigint_timeout,
+    if args.show_args:
+        for name, default in describe_arguments(args.graph):
+            print(f"{name}:={default}" if default else name)
+        return 0
+    # GraphError (one line, file named) before any start
+    graph = load_description(args.graph, parse_arguments(args.arguments))
+    from ..ros_env import requested_domain
+
+    return launch(graph, domain_id=requested_domain(args.domain_id),
+                  sigint_timeout=args.sigint_timeout,
                   sigterm_timeout=args.sigterm_timeout)
 
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import os
+import re
 import time
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from typing import Any
@@ -178,6 +179,61 @@ class LaunchedGraph:
     def stop(self) -> GraphResult:
         """Stop the graph now (the context manager does it anyway)."""
         return self.run.stop()
+
+    def assert_wait_for(self, name: str, pattern: str, timeout: float = 10.0,
+                        stream: str | None = None) -> re.Match:
+        """Wait until a line node ``name`` printed (``stream``: "stdout" or "stderr"; None:
+        either) matches the regular expression ``pattern``; the match. launch_testing's
+        ``proc_output.assertWaitFor``.
+
+        Raises:
+            WaitTimeout: No line matched within ``timeout`` s (its last lines are quoted).
+            GraphFailed: A node died meanwhile.
+        """
+        regex = re.compile(pattern)
+        deadline = time.monotonic() + timeout
+        while True:
+            # every kept line each time: the launcher keeps the last 5000 of a node, so an
+            # index into them would drift once it drops old ones
+            lines = self.run.output(name, stream)
+            for line in lines:
+                found = regex.search(line)
+                if found:
+                    return found
+            self.check()
+            if time.monotonic() >= deadline:
+                tail = "; ".join(line.strip() for line in lines[-5:] if line.strip())
+                raise WaitTimeout(f"node '{name}' printed no line matching {pattern!r} within "
+                                  f"{timeout:g} s (its last lines: {tail or 'none'})")
+            time.sleep(0.02)
+
+    @property
+    def exit_codes(self) -> dict[str, int]:
+        """Node name -> exit code, once the graph has stopped (empty while it runs)."""
+        res = self.run.result
+        return {} if res is None else dict(res.exit_codes)
+
+    def assert_exit_codes(self, allowed: Iterable[int] = (0,)) -> None:
+        """After the graph stopped, every node exited with a code in ``allowed``:
+        launch_testing's post-shutdown ``assertExitCodes``.
+
+        Raises:
+            GraphFailed: The graph has not stopped, or a node's code is not allowed (named,
+                with its last output lines).
+        """
+        codes = self.exit_codes
+        if not codes:
+            raise GraphFailed(f"graph '{self.run.graph.name}' has not stopped: no exit codes "
+                              "yet (check them after the block)")
+        allowed = set(allowed)
+        bad = {n: c for n, c in codes.items() if c not in allowed}
+        if bad:
+            name = next(iter(bad))
+            tail = "; ".join(line.strip() for line in self.run.output(name)[-5:]
+                             if line.strip())
+            raise GraphFailed(f"graph '{self.run.graph.name}': exit codes {bad} not in "
+                              f"{sorted(allowed)}" + (f"; last output of '{name}': {tail}"
+                                                      if tail else ""))
 
 
 @contextlib.contextmanager
