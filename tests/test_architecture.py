@@ -243,7 +243,7 @@ BRINGUP_LAYERS = (
     ("core", {"", "errors", "stages", "inputs", "logs", "compile", "run_stats"}),
     ("studies", {"studies"}),
     ("orchestration", {"batch", "sweep", "live", "supervisor", "monitor", "progress",
-                       "vehicle_loop"}),
+                       "vehicle_loop", "launch", "testing"}),
     ("cli", {"cli"}),
 )
 #: The most lines a module of the project's packages may have.

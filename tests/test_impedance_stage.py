@@ -61,7 +61,11 @@ def by_topic(outputs):
 
 def test_the_pipeline_stage_reads_kinematics_and_activations_and_has_the_cockpit_s_lever():
     st = build()
-    assert st.input_topics() == (topics.JOINT_KINEMATICS, topics.MUSCLE_ACTIVATIONS)
+    # its node subscribes to the airframe's acceleration too; this configuration needs only
+    # the kinematics and the activations to complete a sample
+    assert st.input_topics() == (topics.JOINT_KINEMATICS, topics.MUSCLE_ACTIVATIONS,
+                                 topics.AIRFRAME_ACCELERATION)
+    assert st.required_inputs() == (topics.JOINT_KINEMATICS, topics.MUSCLE_ACTIVATIONS)
     assert PIPELINE.stage_names[-1] == "arm_impedance"
     # the node's defaults are the shipped cockpit's lever and seat, as arm run passes them
     default = ImpedanceStage()

@@ -100,7 +100,8 @@ def assert_same_bag(a: tuple[list, dict], b: tuple[list, dict]) -> None:
     msgs_a, meta_a = a
     msgs_b, meta_b = b
     assert len(msgs_a) == len(msgs_b) > 0
-    assert {m[0] for m in msgs_a} == {"/inceptor/collective"}
+    # the logs here have the airframe's displacement: its acceleration is imported beside
+    assert {m[0] for m in msgs_a} == {"/inceptor/collective", "/airframe/acceleration"}
     assert msgs_a == msgs_b  # byte-identical payloads, same stamps
     assert SOURCE_KEYS <= set(meta_a) and set(meta_a) == set(meta_b)
     others = set(meta_a) - SOURCE_KEYS
@@ -263,7 +264,11 @@ def test_a_mapping_with_a_bag_is_refused(standard, tmp_path):
     path, _ = import_to_bag(standard[0], tmp_path / "bag")
     with pytest.raises(ParameterError, match="applies to logs"):
         read_collective(path, columns={"collective_percent": "X"})
-    assert len(read_collective(path).messages) == len(standard[1][0])
+    src = read_collective(path)
+    lever = [m for m in standard[1][0] if m[0] == "/inceptor/collective"]
+    assert len(src.messages) == len(lever) and len(src.airframe) == len(lever)
+    # the bag's airframe messages are the log's, read back byte for byte
+    assert src.airframe == [m[1] for m in standard[1][0] if m[0] == "/airframe/acceleration"]
 
 
 # --------------------------------------------------------------------------- .mat errors

@@ -49,7 +49,8 @@ def paired(monkeypatch):
 
 def test_the_description_derives_topics_checks_and_errors(extended):
     assert extended.stage_names == ["arm_ik", "arm_dynamics", "arm_impedance", "passthrough"]
-    assert extended.topics() == ["/inceptor/collective", "/arm/joint_states",
+    assert extended.topics() == ["/inceptor/collective", "/airframe/acceleration",
+                                 "/arm/joint_states",
                                  "/arm/joint_kinematics", "/arm/muscles/markers",
                                  "/diagnostics", "/arm/joint_torques", "/arm/muscle_activations",
                                  "/arm/reserve_torques", "/arm/impedance/lever",

@@ -124,8 +124,11 @@ def test_the_harness_records_what_the_batch_path_computes(tmp_path):
     assert set(p.exit_codes) == {*PIPELINE.stage_names, "recorder", "player"}
     assert len(levers) == 1 and levers[0].name[0] == "k_lever"
     batch = process(log, tmp_path / "batch").output
-    per_sample = PIPELINE.per_sample_topics()
-    assert bag_payloads(p.bag, per_sample) == bag_payloads(batch, per_sample)
+    # the sample has the airframe's motion: its topic too, one message per sample
+    per_sample = [*PIPELINE.per_sample_topics(), "/airframe/acceleration"]
+    recorded = bag_payloads(p.bag, per_sample)
+    assert len(recorded["/airframe/acceleration"]) == 2991
+    assert recorded == bag_payloads(batch, per_sample)
 
 
 @pytest.mark.ros

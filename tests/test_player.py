@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import bisect
 import math
+import re
 import subprocess
 import sys
 import threading
@@ -1306,3 +1307,16 @@ def test_live_no_status_line_and_no_keys_when_piped(tmp_path, monkeypatch):
     assert "Press SPACE" not in piped.stderr and "behind its clock" not in piped.stderr
     assert proc.returncode == 0, err
     assert untouched and "Press SPACE" not in err
+
+
+def test_per_topic_subscriber_counts_parse_and_refuse_in_one_line():
+    """``wait_for_topic_subscribers``: 'TOPIC=N' entries (a topic more stages read waits for
+    more subscribers than the others); anything else is a ParameterError naming the entry."""
+    from arm_rostools.errors import ParameterError
+    from arm_rostools.play.parameters import topic_counts
+
+    assert topic_counts(["/airframe/acceleration=3", "/a/b=0"]) == {
+        "/airframe/acceleration": 3, "/a/b": 0}
+    for bad in ("/a", "/a=-1", "/a=x", "=2"):
+        with pytest.raises(ParameterError, match=re.escape(repr(bad))):
+            topic_counts([bad])

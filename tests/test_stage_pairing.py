@@ -89,6 +89,13 @@ def test_a_single_input_stage_refuses_other_topics():
     from arm_dynamics.stage import DynamicsStage
 
     st = DynamicsStage()
-    assert st.input_topics() == (topics.JOINT_KINEMATICS,)
+    # its node subscribes to the optional airframe input too; without it configured, one
+    # topic completes a sample and the airframe's messages are counted and left alone
+    assert st.input_topics() == (topics.JOINT_KINEMATICS, topics.AIRFRAME_ACCELERATION)
+    assert st.required_inputs() == (topics.JOINT_KINEMATICS,)
     with pytest.raises(MessageContractError, match="does not read"):
         st.offer(topics.JOINT_STATES, b"")
+    from arm_pipeline.codecs import airframe
+
+    assert st.offer(topics.AIRFRAME_ACCELERATION, airframe.encode(1_000_000, 0.5)) == []
+    assert st.ignored == 1 and st.values()["messages_ignored"] == 1

@@ -23,11 +23,11 @@ from typing import Any
 
 from arm_pipeline import qos as pipeline_qos
 from arm_pipeline.stage import SampleStage
-from arm_pipeline.topics import DIAGNOSTICS
+from arm_pipeline.topics import AIRFRAME_ACCELERATION, DIAGNOSTICS
 from arm_rostools.bags import BagWriter
 
 from .errors import ArmBringupError
-from .inputs import CollectiveInput, read_collective
+from .inputs import CollectiveInput, read_collective, recorded_topics, with_airframe
 from .stages import PIPELINE, Pipeline, run_metadata
 from .stages import settings as run_settings
 
@@ -65,8 +65,14 @@ def import_to_bag(csv_path: str | os.PathLike, out_dir: str | os.PathLike,
     topic = pipeline.input_topic
     with BagWriter(out.path, custom_metadata=src.metadata) as writer:
         writer.add_topic(topic, pipeline.type_name(topic), pipeline_qos.offered_profiles())
-        for sample, data in src.messages:
+        if src.airframe is not None:
+            writer.add_topic(AIRFRAME_ACCELERATION, pipeline.type_name(AIRFRAME_ACCELERATION),
+                             pipeline_qos.offered_profiles())
+        for k, (sample, data) in enumerate(src.messages):
             writer.write(topic, data, sample.stamp_ns, sample.stamp_ns)
+            if src.airframe is not None:
+                writer.write(AIRFRAME_ACCELERATION, src.airframe[k], sample.stamp_ns,
+                             sample.stamp_ns)
     return out.commit(), len(src.messages)
 
 
@@ -109,7 +115,10 @@ class BatchPipeline:
                     stage.prepare(self.pipeline.input_topic, chunk)
             stamp = sample.stamp_ns
             messages = [(self.pipeline.input_topic, data)]
-            yield messages[0][0], stamp, data
+            if src.airframe is not None:  # the sample's airframe motion, after its lever
+                messages.append((AIRFRAME_ACCELERATION, src.airframe[k]))
+            for topic, payload in messages:
+                yield topic, stamp, payload
             for stage in self.stages:
                 inputs = stage.input_topics()
                 for topic, payload in [m for m in messages if m[0] in inputs]:
@@ -136,15 +145,15 @@ def process(input_path: str | os.PathLike, out_dir: str | os.PathLike,
     (:func:`arm_bringup.inputs.read_collective`)."""
     src = read_collective(input_path, rate_hz, columns)
     out = _StagedOutput(out_dir)
-    extra = dict(parameters or {})
+    extra = with_airframe(dict(parameters or {}), src)
     metadata = run_metadata(src.metadata, "batch (arm process)", input_path, preset, cockpit,
                             pipeline, extra)
     batch = BatchPipeline(run_settings(preset, cockpit, **extra), pipeline)
     # every topic of the bag, with the ones a short run never reached at 0
-    counts: dict[str, int] = dict.fromkeys(pipeline.topics(), 0)
+    counts: dict[str, int] = dict.fromkeys(recorded_topics(pipeline, src), 0)
     profiles = pipeline_qos.offered_profiles()
     with BagWriter(out.path, custom_metadata=metadata) as writer:
-        for topic in pipeline.topics():
+        for topic in recorded_topics(pipeline, src):
             writer.add_topic(topic, pipeline.type_name(topic), profiles)
         try:
             for topic, stamp, data in batch.run(src):

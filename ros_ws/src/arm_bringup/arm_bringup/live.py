@@ -23,7 +23,7 @@ from __future__ import annotations
 import sys
 import tempfile
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from datetime import datetime
 from pathlib import Path
@@ -37,8 +37,14 @@ from arm_rostools.ros_env import DomainLease
 
 from .compile import ensure_compiled
 from .errors import ArmBringupError
-from .inputs import read_collective
-from .launch.pipeline import RECORDER_NODE, player_node, recorder_node, stage_nodes
+from .inputs import read_collective, with_airframe
+from .launch.pipeline import (
+    RECORDER_NODE,
+    input_readers,
+    player_node,
+    recorder_node,
+    stage_nodes,
+)
 from .monitor import RunMonitor
 from .progress import Progress
 from .run_stats import RunStats, analyse, latency_lines
@@ -100,15 +106,18 @@ class RunSummary:
 
 
 def build_graphs(input_path: Path, output: Path, rate: float, settings: Mapping[str, Any],
-                 pipeline: Pipeline = PIPELINE,
-                 metadata: Path | None = None) -> tuple[Graph, Graph]:
+                 pipeline: Pipeline = PIPELINE, metadata: Path | None = None,
+                 optional_inputs: Sequence[str] = ()) -> tuple[Graph, Graph]:
     """(pipeline graph: recorder and stage nodes, player graph), started in that order;
     ``metadata``: a YAML file of the bag's custom metadata (what ``arm process`` writes in
-    its bags)."""
+    its bags); ``optional_inputs``: the optional inputs the input has (the airframe's), which
+    the player also plays."""
     recorder = recorder_node(output, pipeline, metadata_file=metadata)
     stages = stage_nodes(settings, pipeline)
-    # the first stage and the recorder
-    player = player_node(input_path, rate, subscribers=2)
+    readers = input_readers(pipeline)
+    # on each played topic, its stages and the recorder
+    player = player_node(input_path, rate, subscribers=readers[pipeline.input_topic] + 1,
+                         topic_subscribers={t: readers[t] + 1 for t in optional_inputs})
     return (Graph([recorder, *stages], name="arm run"),
             Graph([player], name="arm run player"))
 
@@ -217,7 +226,7 @@ def run(input_path: str | Path, output: str | Path | None = None, *, rate: float
             extra_nodes = [*extra_nodes, NodeSpec("foxglove", **node_launch(
                 {t: pipeline.type_name(t) for t in pipeline.topics()}, port=foxglove_port,
                 host="127.0.0.1"))]
-        extra = dict(parameters or {})
+        extra = with_airframe(dict(parameters or {}), src)
         settings = run_settings(preset, cockpit, **extra)
         # the same custom metadata as an arm process bag of this input, so a report or a script
         # reads preset, cockpit and parameters from either
@@ -226,8 +235,9 @@ def run(input_path: str | Path, output: str | Path | None = None, *, rate: float
         # a file, not arguments: the provenance text spans lines, and the launcher prints commands
         metadata_file = scratch / "custom_data.yaml"
         metadata_file.write_text(yaml.safe_dump(metadata, sort_keys=False, allow_unicode=True))
-        graph, player_graph = build_graphs(input_path, output, rate, settings, pipeline,
-                                           metadata_file)
+        graph, player_graph = build_graphs(
+            input_path, output, rate, settings, pipeline, metadata_file,
+            [t for t in pipeline.optional_inputs() if src.airframe is not None])
         if extra_nodes:
             graph = Graph([*graph.nodes, *extra_nodes], name=graph.name)
         stage_types = [e.stage_type for e in pipeline.entries]

@@ -87,7 +87,8 @@ class Pipeline:
         produced = {self.input_topic}
         for entry in self.entries:
             st = entry.stage_type
-            for topic in st.input_topics():
+            # an optional input comes with the input (a log's airframe motion), if at all
+            for topic in (st.input_topic, *st.paired_inputs):
                 if topic not in produced:
                     raise PipelineDescriptionError(
                         f"stage '{st.name}' reads {topic}, which no earlier stage produces")
@@ -104,9 +105,18 @@ class Pipeline:
     def stage_names(self) -> list[str]:
         return [e.name for e in self.entries]
 
+    def optional_inputs(self) -> list[str]:
+        """The inputs some logs have and others not (the airframe's acceleration), which
+        stages read when present: a run's input besides :attr:`input_topic`."""
+        out: list[str] = []
+        for entry in self.entries:
+            out += [t for t in entry.stage_type.optional_inputs if t not in out]
+        return out
+
     def topics(self) -> list[str]:
-        """Every topic of a run in order of appearance: what the recorder records."""
-        out = [self.input_topic]
+        """Every topic of a run in order of appearance: what the recorder records (an
+        optional input only when the input has it)."""
+        out = [self.input_topic, *self.optional_inputs()]
         for entry in self.entries:
             out += [t for t in (*entry.stage_type.output_topics, topics.DIAGNOSTICS)
                     if t not in out]

@@ -20,7 +20,7 @@ import numpy as np
 from arm_model.errors import ArmModelError
 from arm_model.seat import seated_arm
 from arm_pipeline import topics
-from arm_pipeline.codecs import kinematics
+from arm_pipeline.codecs import airframe, kinematics
 from arm_pipeline.codecs.dynamics import encode_activations, encode_torques
 from arm_pipeline.decimation import Decimator
 from arm_pipeline.markers import encode_arm_markers
@@ -57,6 +57,10 @@ class DynamicsConfig(StageConfig):
             torque r is ½ (r/r0)².
         marker_rate: Rate of the activation-coloured markers [Hz of sample time] (0: every
             sample; negative: none).
+        airframe_acceleration: Pair every sample with its ``/airframe/acceleration`` message
+            and solve it in the inertial field g − a (the cockpit's acceleration); ``arm
+            run``/``arm process`` set it when the input has the airframe's motion. False: the
+            cockpit stands still (the messages, if any, are ignored).
     """
 
     preset: str = "collective_pilot"
@@ -65,6 +69,7 @@ class DynamicsConfig(StageConfig):
     muscle_weights: tuple = (1.0,) * MUSCLES
     reserve_optimal_torque: float = RESERVE_OPTIMAL_TORQUE
     marker_rate: float = 30.0
+    airframe_acceleration: bool = False
 
 
 class DynamicsStage(SampleStage):
@@ -73,6 +78,7 @@ class DynamicsStage(SampleStage):
     name = "arm_dynamics"
     diagnostic_name = DIAGNOSTIC_NAME
     input_topic = topics.JOINT_KINEMATICS
+    optional_inputs = (topics.AIRFRAME_ACCELERATION,)
     output_topics = (topics.JOINT_TORQUES, topics.MUSCLE_ACTIVATIONS, topics.RESERVE_TORQUES,
                      topics.MARKERS)
     Config = DynamicsConfig
@@ -98,13 +104,26 @@ class DynamicsStage(SampleStage):
         self.optimisation.solve_sample(np.zeros(JOINTS), np.zeros(JOINTS), np.zeros(JOINTS))
         self.optimisation.reset()
 
+    def required_optional(self) -> tuple[str, ...]:
+        return (topics.AIRFRAME_ACCELERATION,) if self.config.airframe_acceleration else ()
+
     def decode(self, data: bytes) -> tuple[int, kinematics.JointKinematics]:
         k = kinematics.decode_arm(data, self.joints)
         return k.stamp_ns, k
 
-    def compute(self, stamp_ns: int, k: kinematics.JointKinematics) -> list:
+    def decode_paired(self, topic: str, data: bytes) -> tuple[int, np.ndarray]:
+        """``(stamp_ns, a)``: the cockpit's acceleration [m/s²] (3,), world frame."""
+        stamp, vertical = airframe.decode(data)
+        return stamp, np.array([0.0, 0.0, vertical])
+
+    def compute(self, stamp_ns: int, sample) -> list:
+        if self.config.airframe_acceleration:
+            k, parts = sample
+            base = parts[topics.AIRFRAME_ACCELERATION]
+        else:
+            k, base = sample, None
         so = self.optimisation
-        residual, _, iterations, flag, status = so.solve_sample(k.q, k.qd, k.qdd)
+        residual, _, iterations, flag, status = so.solve_sample(k.q, k.qd, k.qdd, base)
         self._account(stamp_ns, so.reserve, residual, iterations, flag, status)
         out = [(topics.JOINT_TORQUES, encode_torques(stamp_ns, self.joints, so.torque)),
                (topics.MUSCLE_ACTIVATIONS, encode_activations(stamp_ns, self.muscles,

@@ -71,7 +71,8 @@ def stabilising_level(model: ArmModel, q: ArrayLike, qd: ArrayLike,
                       minimal_activation: ArrayLike, lever_twist: ArrayLike,
                       variant: str = "full", grid: int = DEFAULT_GRID,
                       tolerance: float = DEFAULT_TOLERANCE,
-                      srs_gamma: float = 0.0) -> StabilisingLevel:
+                      srs_gamma: float = 0.0,
+                      base_acceleration: ArrayLike | None = None) -> StabilisingLevel:
     """The smallest TLAM level that makes ``variant`` statically stable (module docstring).
 
     Args:
@@ -84,20 +85,24 @@ def stabilising_level(model: ArmModel, q: ArrayLike, qd: ArrayLike,
         tolerance: Bisection tolerance in f (> 0).
         srs_gamma: With γ > 0 the short-range stiffness of the active fibres at each level's
             activations is added (:mod:`arm_impedance.short_range`; it grows with f).
+        base_acceleration: The cockpit's acceleration [m/s²] (3,) at the instant: gravity's
+            stiffness in g − a (:func:`~arm_impedance.linearisation.linearise`); None: g.
 
     Raises:
         ImpedanceInputError: An unknown variant, a bad grid or tolerance, or the sweep's own.
         TorquelessModeInfeasibleError, SingularLinearisationError: From the sweep.
     """
     return stabilising_levels(model, q, qd, minimal_activation, lever_twist, (variant,), grid,
-                              tolerance, srs_gamma)[0]
+                              tolerance, srs_gamma, base_acceleration)[0]
 
 
 def stabilising_levels(model: ArmModel, q: ArrayLike, qd: ArrayLike,
                        minimal_activation: ArrayLike, lever_twist: ArrayLike,
                        variant_names: tuple[str, ...] = VARIANTS, grid: int = DEFAULT_GRID,
                        tolerance: float = DEFAULT_TOLERANCE,
-                       srs_gamma: float = 0.0) -> tuple[StabilisingLevel, ...]:
+                       srs_gamma: float = 0.0,
+                       base_acceleration: ArrayLike | None = None
+                       ) -> tuple[StabilisingLevel, ...]:
     """:func:`stabilising_level` of several variants, from one sweep and one evaluation of
     every variant at each grid level (the bisections are each variant's own)."""
     unknown = [v for v in variant_names if v not in VARIANTS]
@@ -107,7 +112,8 @@ def stabilising_levels(model: ArmModel, q: ArrayLike, qd: ArrayLike,
     if int(grid) != grid or grid < 2 or not (np.isfinite(tolerance) and tolerance > 0.0):
         raise ImpedanceInputError(f"grid must be an integer >= 2 and tolerance > 0, got {grid} "
                                   f"and {tolerance}")
-    s = sweep(model, q, qd, minimal_activation, lever_twist, levels=int(grid))
+    s = sweep(model, q, qd, minimal_activation, lever_twist, levels=int(grid),
+              base_acceleration=base_acceleration)
     direction, k_max = s.combination.direction, s.k_max
 
     def lowest_of(imp) -> NDArray[np.float64]:
@@ -116,7 +122,8 @@ def stabilising_levels(model: ArmModel, q: ArrayLike, qd: ArrayLike,
 
     def lowest_at(f: float, column: int) -> float:
         a = s.minimal_activation + f * k_max * direction  # the sweep's a(k), unclipped
-        return float(lowest_of(linearise(model, s.q, s.qd, a, lever_twist))[column])
+        return float(lowest_of(linearise(model, s.q, s.qd, a, lever_twist,
+                                         base_acceleration=base_acceleration))[column])
 
     scanned = np.array([lowest_of(s.impedance.instant(i)) for i in range(len(s.levels))])
     out = []

@@ -44,9 +44,9 @@ import numpy as np
 from arm_model.errors import ArmModelError
 from arm_model.seat import seated_arm
 from arm_pipeline import topics
+from arm_pipeline.codecs import airframe, kinematics, wire
 from arm_pipeline.codecs import dynamics as joint_state
 from arm_pipeline.codecs import impedance as codec
-from arm_pipeline.codecs import kinematics, wire
 from arm_pipeline.errors import MessageContractError
 from arm_pipeline.stage import SampleStage, StageConfig
 
@@ -86,6 +86,10 @@ class ImpedanceConfig(StageConfig):
         srs_gamma: γ of the short-range stiffness of the active fibres added to the joints'
             intrinsic stiffness (:mod:`arm_impedance.short_range`; 0: off, the thesis). With
             it on, every published K, lever model and variant includes K_SRS.
+        airframe_acceleration: Pair every sample with its ``/airframe/acceleration`` message:
+            gravity's stiffness K_g (and every variant with it) in the inertial field g − a
+            of the cockpit's acceleration at the instant, as the dynamics stage solved the
+            activations in; False: the cockpit stands still.
     """
 
     preset: str = "collective_pilot"
@@ -101,6 +105,7 @@ class ImpedanceConfig(StageConfig):
     every_samples: int = 0
     tlam_level: float = 0.0
     srs_gamma: float = 0.0
+    airframe_acceleration: bool = False
 
 
 @dataclass(frozen=True)
@@ -149,6 +154,7 @@ class ImpedanceStage(SampleStage):
     diagnostic_name = DIAGNOSTIC_NAME
     input_topic = topics.JOINT_KINEMATICS
     paired_inputs = (topics.MUSCLE_ACTIVATIONS,)
+    optional_inputs = (topics.AIRFRAME_ACCELERATION,)
     output_topics = (topics.IMPEDANCE_LEVER, topics.IMPEDANCE_STIFFNESS,
                      topics.IMPEDANCE_DAMPING, topics.IMPEDANCE_VARIANTS)
     Config = ImpedanceConfig
@@ -200,9 +206,16 @@ class ImpedanceStage(SampleStage):
                                        f"{k.stamp_ns * 1e-9:.6f} s")
         return k.stamp_ns, k
 
+    def required_optional(self) -> tuple[str, ...]:
+        return (topics.AIRFRAME_ACCELERATION,) if self.config.airframe_acceleration else ()
+
     def decode_paired(self, topic: str, data: bytes) -> tuple[int, np.ndarray]:
         """``(stamp_ns, a)`` of an ``/arm/muscle_activations`` message, a (25,) in the model's
-        muscle order."""
+        muscle order; of an ``/airframe/acceleration`` message, the cockpit's acceleration
+        [m/s²] (3,)."""
+        if topic == topics.AIRFRAME_ACCELERATION:
+            stamp, vertical = airframe.decode(data)
+            return stamp, np.array([0.0, 0.0, vertical])
         fast = self._activation_layout.read(data)
         if fast is not None:
             stamp, (position, _, _) = fast
@@ -233,7 +246,8 @@ class ImpedanceStage(SampleStage):
     def compute(self, stamp_ns: int,
                 sample: tuple[kinematics.JointKinematics, dict[str, np.ndarray]]) -> list:
         k, parts = sample
-        result = self._impedance(k.q, k.qd, parts[topics.MUSCLE_ACTIVATIONS], stamp_ns)
+        result = self._impedance(k.q, k.qd, parts[topics.MUSCLE_ACTIVATIONS], stamp_ns,
+                                 parts.get(topics.AIRFRAME_ACCELERATION))
         self.instants += 1
         self.last_result = result
         hand, lever = result.impedance.hand, result.impedance.lever
@@ -268,13 +282,16 @@ class ImpedanceStage(SampleStage):
         return out
 
     def _impedance(self, q: np.ndarray, qd: np.ndarray, a: np.ndarray,
-                   stamp_ns: int = 0) -> InstantResult:
+                   stamp_ns: int = 0, base_acceleration: np.ndarray | None = None
+                   ) -> InstantResult:
         g = self.lever_twist(q)
         level, gamma = self.config.tlam_level, self.config.srs_gamma
         if level == 0.0:
-            imp = with_short_range(self.model, linearise(self.model, q, qd, a, g), gamma)
+            imp = with_short_range(self.model, linearise(
+                self.model, q, qd, a, g, base_acceleration=base_acceleration), gamma)
             return InstantResult(stamp_ns, imp, imp, None, None, self._variants(imp))
-        s = sweep(self.model, q, qd, np.clip(a, 0.0, 1.0), g, levels=np.array([0.0, level]))
+        s = sweep(self.model, q, qd, np.clip(a, 0.0, 1.0), g, levels=np.array([0.0, level]),
+                  base_acceleration=base_acceleration)
         published = with_short_range(self.model, s.impedance.instant(1), gamma)
         return InstantResult(stamp_ns, published,
                              with_short_range(self.model, s.impedance.instant(0), gamma),

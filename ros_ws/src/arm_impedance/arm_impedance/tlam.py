@@ -322,7 +322,8 @@ def _levels(levels: int | ArrayLike) -> NDArray[np.float64]:
 
 def sweep(model: ArmModel, q: ArrayLike, qd: ArrayLike, minimal_activation: ArrayLike,
           lever_twist: ArrayLike | None = None, levels: int | ArrayLike = DEFAULT_LEVELS,
-          margin: float = DEFAULT_MARGIN) -> TorquelessSweep:
+          margin: float = DEFAULT_MARGIN,
+          base_acceleration: ArrayLike | None = None) -> TorquelessSweep:
     """The TLAM sweep at one frozen instant (module docstring): A, V, b, k_max, and K and R at
     a(k) = a_min + k V b for k = levels · k_max.
 
@@ -335,6 +336,8 @@ def sweep(model: ArmModel, q: ArrayLike, qd: ArrayLike, minimal_activation: Arra
         levels: Number of evenly spaced k/k_max in [0, 1] (≥ 2), or the fractions themselves
             (ascending, starting at 0).
         margin: m of V b ≥ m.
+        base_acceleration: Cockpit acceleration [m/s²] (3,): gravity's stiffness in the
+            inertial field g − a (:func:`linearise`); None: gravity alone.
 
     Raises:
         ImpedanceInputError: Shapes, non-finite values, a_min outside [0, 1], bad levels/margin.
@@ -356,7 +359,8 @@ def sweep(model: ArmModel, q: ArrayLike, qd: ArrayLike, minimal_activation: Arra
     n = len(ks)
     # one compiled batch over the levels: the posture and rates are the instant's, repeated
     impedance = linearise(model, np.tile(q_arr, (n, 1)), np.tile(qd_arr, (n, 1)), activations,
-                          None if twist is None else np.tile(twist, (n, 1)))
+                          None if twist is None else np.tile(twist, (n, 1)),
+                          base_acceleration=base_acceleration)
     joint = impedance.joint
     torques = -np.einsum("nmj,nm->nj", joint.length_jacobian, joint.forces)
     return TorquelessSweep(q_arr, qd_arr, a_min, modes, combination, k_max, saturating,

@@ -34,6 +34,11 @@ has arrived, so the live node (which sees them in arrival order) and the batch p
 feeds them in production order) compute the same samples in the same order. A part that can
 never be completed (its stamp is older than a completed sample: a topic lost that sample) is
 discarded and counted (``samples_unpaired``).
+
+**Optional inputs.** ``optional_inputs`` are paired inputs a configuration may leave out (the
+airframe's acceleration, which only some logs have): a node subscribes to them always, and
+:meth:`SampleStage.required_inputs` says which ones complete a sample. The messages of an
+optional input that is not required are counted and left alone (``messages_ignored``).
 """
 
 from __future__ import annotations
@@ -154,6 +159,8 @@ class SampleStage(ABC):
         input_topic: The topic whose samples it processes.
         paired_inputs: Topics whose messages of the same stamp complete a sample (module
             docstring; :meth:`decode_paired` decodes them); none by default.
+        optional_inputs: Paired inputs a configuration may leave out
+            (:meth:`required_optional`); none by default.
         output_topics: The topics it may publish (each a pipeline contract).
         Config: Its parameter dataclass (a :class:`StageConfig`).
         errors: Exception types meaning "this sample cannot be processed" besides
@@ -167,6 +174,7 @@ class SampleStage(ABC):
     diagnostic_name: ClassVar[str]
     input_topic: ClassVar[str]
     paired_inputs: ClassVar[tuple[str, ...]] = ()
+    optional_inputs: ClassVar[tuple[str, ...]] = ()
     output_topics: ClassVar[tuple[str, ...]]
     Config: ClassVar[type] = StageConfig
     errors: ClassVar[tuple[type[BaseException], ...]] = ()
@@ -185,7 +193,10 @@ class SampleStage(ABC):
                     raise StageConfigError(f"stage '{self.name}': {topic} carries {type_name}, "
                                            "which has no std_msgs/Header to read the stamp "
                                            "from; the stage must define stamp_of")
-        self._inputs = self.input_topics()
+        self._inputs = (self.input_topic, *self.paired_inputs,
+                        *(t for t in self.optional_inputs if t in self.required_optional()))
+        #: Messages of an optional input this configuration does not use.
+        self.ignored = 0
         self._drops = DropCounter(config.sample_rate)
         self._diagnostics = Decimator(int(round(config.diagnostics_period * 1e9)))
         self._current_ns = 0
@@ -211,8 +222,17 @@ class SampleStage(ABC):
 
     @classmethod
     def input_topics(cls) -> tuple[str, ...]:
-        """The input topic, then the paired inputs."""
-        return (cls.input_topic, *cls.paired_inputs)
+        """Every topic a node of the stage subscribes to: the input topic, the paired inputs,
+        then the optional ones."""
+        return (cls.input_topic, *cls.paired_inputs, *cls.optional_inputs)
+
+    def required_optional(self) -> tuple[str, ...]:
+        """The optional inputs this configuration uses (default: none)."""
+        return ()
+
+    def required_inputs(self) -> tuple[str, ...]:
+        """The topics whose messages of one stamp complete a sample."""
+        return self._inputs
 
     @classmethod
     def sample_errors(cls) -> tuple[type[BaseException], ...]:
@@ -280,11 +300,14 @@ class SampleStage(ABC):
             topic the stage does not read, or a second message of one topic at one stamp.
         """
         if topic not in self._inputs:
+            if topic in self.optional_inputs:
+                self.ignored += 1  # this configuration does not use it
+                return []
             raise MessageContractError(f"stage '{self.name}' does not read {topic}")
         if topic == self.input_topic:
             self.stats.received += 1
         stamp_ns = self.stamp_of(topic, data)
-        if not self.paired_inputs:
+        if len(self._inputs) == 1:
             return self._complete(stamp_ns, {topic: data})
         parts = self._pair(topic, stamp_ns, data)
         return [] if parts is None else self._complete(stamp_ns, parts)
@@ -330,9 +353,9 @@ class SampleStage(ABC):
     def _sample(self, stamp_ns: int, parts: dict[str, bytes]) -> Any:
         """What :meth:`compute` gets: the decoded input, with the decoded paired parts."""
         primary = self._decoded(self.input_topic, parts[self.input_topic], stamp_ns)
-        if not self.paired_inputs:
+        if len(self._inputs) == 1:
             return primary
-        return primary, {t: self._decoded(t, parts[t], stamp_ns) for t in self.paired_inputs}
+        return primary, {t: self._decoded(t, parts[t], stamp_ns) for t in self._inputs[1:]}
 
     def _decoded(self, topic: str, data: bytes, stamp_ns: int) -> Any:
         decoded_ns, value = self._decode(topic, data)
@@ -358,8 +381,10 @@ class SampleStage(ABC):
         out: dict[str, object] = {"samples_received": self.stats.received,
                                   "samples_processed": self.stats.processed,
                                   "samples_dropped": self.stats.drops}
-        if self.paired_inputs:
+        if len(self._inputs) > 1:
             out["samples_unpaired"] = self.unpaired
+        if self.ignored:
+            out["messages_ignored"] = self.ignored
         return out
 
     def status(self) -> tuple[str, str]:
@@ -368,7 +393,7 @@ class SampleStage(ABC):
             return "WARN", f"{self.stats.drops} input samples missing"
         if self.unpaired:
             return "WARN", (f"{self.unpaired} samples missing a part on "
-                            f"{', '.join(self.input_topics())}")
+                            f"{', '.join(self._inputs)}")
         return "OK", "running"
 
     def report(self) -> bytes:
@@ -387,7 +412,7 @@ class SampleStage(ABC):
         """One line for the end of a run."""
         s = self.stats
         text = f"received {s.received}, processed {s.processed}, dropped {s.drops}"
-        if self.paired_inputs:
+        if len(self._inputs) > 1:
             text += f", unpaired {self.unpaired}, incomplete at the end {self.pending}"
         return text
 

@@ -14,6 +14,9 @@ WORLD_FRAME = "cockpit"
 
 CLOCK = "/clock"
 COLLECTIVE = "/inceptor/collective"
+#: The airframe's vertical acceleration at the cockpit, one message per input sample when the
+#: log has the airframe's displacement (an optional input: :mod:`arm_pipeline.codecs.airframe`).
+AIRFRAME_ACCELERATION = "/airframe/acceleration"
 JOINT_STATES = "/arm/joint_states"
 JOINT_KINEMATICS = "/arm/joint_kinematics"
 JOINT_TORQUES = "/arm/joint_torques"
@@ -38,6 +41,8 @@ class TopicContract:
 
 CONTRACTS: dict[str, TopicContract] = {c.name: c for c in (
     TopicContract(COLLECTIVE, "trajectory_msgs/msg/JointTrajectory", True),
+    # one per sample when the input has it, absent otherwise: not in the per-sample check
+    TopicContract(AIRFRAME_ACCELERATION, "geometry_msgs/msg/AccelStamped", False),
     TopicContract(JOINT_STATES, "sensor_msgs/msg/JointState", True),
     TopicContract(JOINT_KINEMATICS, "trajectory_msgs/msg/JointTrajectory", True),
     TopicContract(JOINT_TORQUES, "sensor_msgs/msg/JointState", True),

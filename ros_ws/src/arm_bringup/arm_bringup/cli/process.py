@@ -40,6 +40,7 @@ def register(subparsers) -> None:
                       help="add the short-range stiffness of the active fibres to every "
                            "published K and lever model, k = GAMMA F_active / L0 (23.4: Cui et "
                            "al. 2008; default 0: off, the thesis' intrinsic stiffness)")
+    add_airframe_argument(proc)
     proc.add_argument("--sweep", type=Path, metavar="FILE",
                       help="YAML with presets, cockpits, tlam_levels lists (they replace the "
                            "options' values)")
@@ -141,8 +142,21 @@ def _process_many(todo, args: argparse.Namespace) -> int:
     return 1 if failed else 0
 
 
-def run_options(args: argparse.Namespace) -> dict[str, float]:
+def add_airframe_argument(parser: argparse.ArgumentParser) -> None:
+    """``--no-airframe``, shared by ``arm process`` and ``arm run``."""
+    parser.add_argument("--no-airframe", dest="airframe", action="store_false",
+                        help="compute as if the cockpit stood still, even when the log has the "
+                             "airframe's motion (default: its vertical acceleration, on "
+                             "/airframe/acceleration, is the dynamics' and impedance's base "
+                             "acceleration)")
+
+
+def run_options(args: argparse.Namespace) -> dict[str, float | bool]:
     """The stage options of ``arm process``/``arm run`` beyond the TLAM level, as run
     parameters (recorded in the bag's metadata): only those set, so a default run's metadata
-    stays the thesis run's."""
-    return {"srs_gamma": args.srs_gamma} if args.srs_gamma else {}
+    stays the thesis run's. The airframe's acceleration is on whenever the input has it
+    (:func:`arm_bringup.inputs.with_airframe`); ``--no-airframe`` turns it off."""
+    out: dict[str, float | bool] = {"srs_gamma": args.srs_gamma} if args.srs_gamma else {}
+    if not getattr(args, "airframe", True):
+        out["airframe_acceleration"] = False
+    return out

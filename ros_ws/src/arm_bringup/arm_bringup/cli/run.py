@@ -7,7 +7,7 @@ from pathlib import Path
 
 from .argtypes import domain_id, fraction, non_negative_float
 from .log_options import add_log_arguments, log_columns
-from .process import run_options
+from .process import add_airframe_argument, run_options
 
 DEFAULT_INPUT = Path("bags") / "liverpool_collective_sample.csv"
 
@@ -29,6 +29,7 @@ def register(subparsers) -> None:
     p.add_argument("--srs-gamma", type=non_negative_float, default=0.0, metavar="GAMMA",
                    help="add the short-range stiffness of the active fibres to every published "
                         "K and lever model (23.4: Cui et al. 2008; default 0: off, the thesis)")
+    add_airframe_argument(p)
     p.add_argument("--foxglove", type=int, nargs="?", const=8765, metavar="PORT",
                    help="also serve every topic live to Foxglove/Lichtblick on "
                         "ws://localhost:PORT (default port 8765; docs/rostools/foxglove.md)")

@@ -202,6 +202,17 @@ def register(subparsers) -> None:
     sb.add_argument("--seat-damping-ratio", type=non_negative_float, default=None,
                     metavar="ZETA", help="its damping ratio (default 0.475, the same source)")
     sb.set_defaults(func=cmd_stability)
+    af = study_sub.add_parser(
+        "airframe", help="a run's frozen instants with the airframe's acceleration and with the "
+                         "cockpit standing still",
+        description="For a run whose stages read /airframe/acceleration (a log with the "
+                    "airframe's motion): at every recorded instant, the cockpit's vertical "
+                    "acceleration, the activations' sum, the lever's k and the full variant's "
+                    "lowest stiffness, with it and with the cockpit standing still (the static "
+                    "optimisation and the impedance rebuilt without it). Writes "
+                    "<run>/airframe/airframe.csv, which the run's report shows.")
+    af.add_argument("run", type=Path, metavar="RUN", help="a run (bag directory)")
+    af.set_defaults(func=cmd_airframe)
     fe = study_sub.add_parser(
         "feedthrough", help="the nonlinear forward dynamics on the lever against the "
                             "linearisation, at one instant",
@@ -351,6 +362,34 @@ def cmd_bounce(args: argparse.Namespace) -> int:
             print(f"updated the report {index}")
     if is_sweep(args.input) and (sweep_report_dir(args.input) / INDEX).exists():
         print(f"updated the sweep report {write_sweep_report(args.input)}")
+    return 0
+
+
+def cmd_airframe(args: argparse.Namespace) -> int:
+    from arm_rostools.atomic import write_text_atomic
+
+    from ..studies import airframe
+    from ..studies.errors import RunInputError
+    from ..studies.report.page import write_report
+    from ..studies.results import INDEX, airframe_csv, number, report_dir, rows_text
+
+    rows = airframe.compare(args.run)
+    if not rows:
+        raise RunInputError(f"{args.run}: its stages did not read the airframe's acceleration "
+                            "(a log without the airframe's motion, or --no-airframe)")
+    path = airframe_csv(args.run)
+    write_text_atomic(path, rows_text(airframe.COLUMNS,
+                                      [[number(v) for v in r.values()] for r in rows]))
+    print(f"{'t [s]':>7} {'a_z [m/s2]':>11} {'k with':>9} {'k without':>10} {'change':>9} "
+          f"{'full lowest with/without [N m/rad]':>36}")
+    for r in rows:
+        print(f"{r.t:7.2f} {r.vertical:11.4f} {r.k_with:9.4f} {r.k_without:10.4f} "
+              f"{100 * (r.k_with / r.k_without - 1):8.4f}% {r.full_lowest_with:17.4f} / "
+              f"{r.full_lowest_without:.4f}")
+    print(f"wrote {path}")
+    if (report_dir(args.run) / INDEX).exists():
+        write_report(args.run)
+        print(f"updated the report {report_dir(args.run) / INDEX}")
     return 0
 
 

@@ -23,7 +23,8 @@ from arm_rostools.launch import Graph, NodeSpec
 
 from ..stages import PIPELINE, Pipeline, run_metadata, settings
 
-__all__ = ["RECORDER_NODE", "generate_graph", "player_node", "recorder_node", "stage_nodes"]
+__all__ = ["RECORDER_NODE", "generate_graph", "input_readers", "player_node", "recorder_node",
+           "stage_nodes"]
 
 #: The recorder's node name in every graph of the pipeline.
 RECORDER_NODE = "arm_recorder"
@@ -51,15 +52,20 @@ def recorder_node(output: str | Path, pipeline: Pipeline = PIPELINE, *,
                     stop_last=True)
 
 
-def player_node(input_path: str | Path, rate: float, subscribers: int) -> NodeSpec:
+def player_node(input_path: str | Path, rate: float, subscribers: int,
+                topic_subscribers: Mapping[str, int] | None = None) -> NodeSpec:
     """The player of a log or bag at ``rate``, waiting for ``subscribers`` subscriptions on
-    the input before the first sample (start it once the graph is ready: see
+    each played topic (``topic_subscribers``: another number for some, e.g. the airframe's,
+    which more stages read) before the first sample (start it once the graph is ready: see
     :mod:`arm_bringup.live`). It ends by itself (``on_exit: shutdown``) once every subscriber
     acknowledged its last samples; a non-zero exit fails the run (the exit-code policy:
     :mod:`arm_bringup.supervisor`)."""
+    per_topic = [f"{t}={int(n)}" for t, n in (topic_subscribers or {}).items()]
     return NodeSpec("player", module="arm_rostools.play", on_exit="shutdown",
                     parameters={"bag": str(input_path), "rate": float(rate),
                                 "wait_for_subscribers": int(subscribers),
+                                **({"wait_for_topic_subscribers": per_topic} if per_topic
+                                   else {}),
                                 "wait_for_subscribers_timeout": 60.0,
                                 # a slower stage still holds unacknowledged samples when
                                 # playback ends: the player must stay until it took them
@@ -67,6 +73,16 @@ def player_node(input_path: str | Path, rate: float, subscribers: int) -> NodeSp
                                 # 1 kHz needs ~1 ms precision, not the default 0.3 ms
                                 # spin-wait (30 % of a core the stages need)
                                 "spin_threshold_us": 50.0})
+
+
+def input_readers(pipeline: Pipeline = PIPELINE) -> dict[str, int]:
+    """Topic -> how many stages subscribe to it (optional inputs included: a node subscribes
+    to them whatever its configuration)."""
+    out: dict[str, int] = {}
+    for entry in pipeline.entries:
+        for topic in entry.stage_type.input_topics():
+            out[topic] = out.get(topic, 0) + 1
+    return out
 
 
 def _level(text: str, name: str, upper: float = math.inf) -> float:

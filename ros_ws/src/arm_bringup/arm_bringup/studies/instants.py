@@ -38,7 +38,8 @@ def find_runs(path: str | Path) -> list[Path]:
 
 def recorded_instants(path: Path) -> tuple[dict[str, str], list[tuple[int, bytes, bytes, bytes]]]:
     """The run's metadata and, per recorded lever instant in time order, (stamp, kinematics,
-    activations, lever) payloads."""
+    activations, lever) payloads; for a run with the airframe's acceleration on
+    (:func:`airframe_on`), (stamp, kinematics, activations, lever, airframe)."""
     reader = BagReader(path)
     counts = {t.name: t.count for t in reader.topics}
     if not counts.get(T.IMPEDANCE_LEVER):
@@ -60,6 +61,11 @@ def recorded_instants(path: Path) -> tuple[dict[str, str], list[tuple[int, bytes
                                 "plain little-endian CDR")
         levers[stamp] = m.data
     parts: dict[str, dict[int, bytes]] = {T.JOINT_KINEMATICS: {}, T.MUSCLE_ACTIVATIONS: {}}
+    if airframe_on(path, meta):
+        if not counts.get(T.AIRFRAME_ACCELERATION):
+            raise RunInputError(f"{path}: the run used the airframe's acceleration but the "
+                                f"bag has no {T.AIRFRAME_ACCELERATION} messages")
+        parts[T.AIRFRAME_ACCELERATION] = {}
     for m in reader.messages(list(parts), ordered=False):
         stamp = wire.header_stamp(m.data)
         if stamp in levers:
@@ -70,9 +76,35 @@ def recorded_instants(path: Path) -> tuple[dict[str, str], list[tuple[int, bytes
         if missing:
             raise RunInputError(f"{path}: the instant at {stamp * 1e-9:.6f} s has no "
                                 f"{' or '.join(missing)} message")
+        extra = (parts[T.AIRFRAME_ACCELERATION][stamp],) if T.AIRFRAME_ACCELERATION in parts \
+            else ()
         out.append((stamp, parts[T.JOINT_KINEMATICS][stamp], parts[T.MUSCLE_ACTIVATIONS][stamp],
-                    levers[stamp]))
+                    levers[stamp], *extra))
     return meta, out
+
+
+def airframe_on(path: Path, meta: dict[str, str]) -> bool:
+    """Whether the run's stages read the airframe's acceleration (its metadata's
+    ``airframe_acceleration``; False when it records none, as runs before it did).
+
+    Raises:
+        RunInputError: Neither True nor False.
+    """
+    text = meta.get("airframe_acceleration", "False")
+    if text not in ("True", "False"):
+        raise RunInputError(f"{path}: airframe_acceleration {text!r} in its metadata is not "
+                            "True or False")
+    return text == "True"
+
+
+def offer_instant(stage: ImpedanceStage, instant: tuple) -> list[tuple[str, bytes]]:
+    """The stage's outputs for one recorded instant (:func:`recorded_instants`): its
+    kinematics, activations and, when recorded, airframe message offered in turn."""
+    out = stage.offer(T.JOINT_KINEMATICS, instant[1]) + stage.offer(T.MUSCLE_ACTIVATIONS,
+                                                                    instant[2])
+    if len(instant) > 4:
+        out += stage.offer(T.AIRFRAME_ACCELERATION, instant[4])
+    return out
 
 
 def tlam_level(path: Path, meta: dict[str, str]) -> float:
@@ -108,15 +140,18 @@ def srs_gamma(path: Path, meta: dict[str, str]) -> float:
 
 
 def impedance_stage(meta: dict[str, str], level: float,
-                    short_range: float = 0.0) -> ImpedanceStage:
+                    short_range: float = 0.0, airframe: bool | None = None) -> ImpedanceStage:
     """The pipeline's impedance stage built with a run's settings (its metadata's preset and
-    cockpit, TLAM ``level``, the short-range stiffness's γ ``short_range``), fed only the
-    recorded instants."""
+    cockpit, TLAM ``level``, the short-range stiffness's γ ``short_range``, the airframe's
+    acceleration on or off: ``airframe``, None: as the metadata says), fed only the recorded
+    instants (:func:`offer_instant`)."""
+    if airframe is None:
+        airframe = meta.get("airframe_acceleration") == "True"
     entry = next(e for e in PIPELINE.entries if e.stage_type is ImpedanceStage)
     # every sample it is fed is an instant: it is fed only the recorded instants, whatever
     # schedule (frozen or every-N) recorded them; the lever bytes do not depend on it
     run_settings = settings(meta["preset"], meta["cockpit"], tlam_level=level, every_samples=1,
-                            srs_gamma=short_range)
+                            srs_gamma=short_range, airframe_acceleration=airframe)
     return entry.build(run_settings)
 
 

@@ -293,6 +293,9 @@ BOUNCE_CSV = "bounce.csv"
 #: A run's own rows of ``arm study stability``, likewise.
 STABILITY_DIR = "stability"
 STABILITY_CSV = "stability.csv"
+#: A run's instants with and without the airframe's acceleration (``arm study airframe``).
+AIRFRAME_DIR = "airframe"
+AIRFRAME_CSV = "airframe.csv"
 
 
 def is_run(path: str | Path) -> bool:
@@ -339,3 +342,9 @@ def stability_csv(run: str | Path) -> Path:
     """Where a run's own rows of ``arm study stability`` go (what its report reads):
     ``<bag dir>/stability/stability.csv`` (``<file stem>_stability/`` for an .mcap file)."""
     return _run_file(run, STABILITY_DIR, STABILITY_CSV)
+
+
+def airframe_csv(run: str | Path) -> Path:
+    """Where ``arm study airframe`` writes a run's comparison (what its report reads):
+    ``<bag dir>/airframe/airframe.csv`` (``<file stem>_airframe/`` for an .mcap file)."""
+    return _run_file(run, AIRFRAME_DIR, AIRFRAME_CSV)

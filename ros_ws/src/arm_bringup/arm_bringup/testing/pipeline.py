@@ -37,8 +37,8 @@ from arm_rostools.launch import Graph, GraphRun
 from arm_rostools.testing import GraphFailed, LaunchedGraph, Topic, WaitTimeout, launch_graph
 
 from ..compile import ensure_compiled
-from ..inputs import read_collective
-from ..launch.pipeline import player_node, recorder_node, stage_nodes
+from ..inputs import read_collective, with_airframe
+from ..launch.pipeline import input_readers, player_node, recorder_node, stage_nodes
 from ..monitor import RunMonitor
 from ..stages import PIPELINE, Pipeline, run_metadata, settings
 
@@ -68,7 +68,7 @@ class PipelineRun:
 
     def __init__(self, graph: LaunchedGraph, monitor: RunMonitor, pipeline: Pipeline,
                  input_path: Path, rate: float, samples: int, bag: Path | None,
-                 readers: int) -> None:
+                 readers: Mapping[str, int]) -> None:
         self.graph = graph
         self.collector = graph.collector
         self.domain_id = graph.domain_id
@@ -78,7 +78,9 @@ class PipelineRun:
         self.player: GraphRun | None = None
         self._monitor = monitor
         self._pipeline = pipeline
-        self._player_graph = Graph([player_node(input_path, rate, readers)],
+        first, *others = readers
+        self._player_graph = Graph([player_node(input_path, rate, readers[first],
+                                                {t: readers[t] for t in others})],
                                    name="pipeline player")
 
     def play(self) -> None:
@@ -139,37 +141,35 @@ class PipelineRun:
                           False).assert_exit_codes(allowed)
 
 
-def _input_bag(path: Path, messages, metadata: Mapping[str, str],
-               pipeline: Pipeline) -> Path:
-    """A bag of the input topic holding ``messages`` ((sample, payload) pairs), for the
-    player."""
+def _input_bag(path: Path, messages, airframe: list[bytes] | None,
+               metadata: Mapping[str, str], pipeline: Pipeline) -> Path:
+    """A bag of the input topic holding ``messages`` ((sample, payload) pairs), and of the
+    airframe's acceleration (one payload per sample) when given, for the player."""
     from arm_pipeline import qos
     from arm_rostools.bags import BagWriter
 
     topic = pipeline.input_topic
     with BagWriter(path, custom_metadata=dict(metadata)) as writer:
         writer.add_topic(topic, pipeline.type_name(topic), qos.offered_profiles())
-        for sample, data in messages:
+        if airframe is not None:
+            writer.add_topic(T.AIRFRAME_ACCELERATION,
+                             pipeline.type_name(T.AIRFRAME_ACCELERATION), qos.offered_profiles())
+        for k, (sample, data) in enumerate(messages):
             writer.write(topic, data, sample.stamp_ns, sample.stamp_ns)
+            if airframe is not None:
+                writer.write(T.AIRFRAME_ACCELERATION, airframe[k], sample.stamp_ns,
+                             sample.stamp_ns)
     return path
-
-
-def _readers(pipeline: Pipeline) -> dict[str, int]:
-    """Topic -> how many stages subscribe to it."""
-    out: dict[str, int] = {}
-    for entry in pipeline.entries:
-        for topic in entry.stage_type.input_topics():
-            out[topic] = out.get(topic, 0) + 1
-    return out
 
 
 def _wait_ready(graph: LaunchedGraph, pipeline: Pipeline, record: bool, timeout: float) -> None:
     """Every pipeline topic has at least its stage readers, the recorder (``record``) and the
     monitor (diagnostics) as subscribers: the state ``arm run`` waits for before it plays.
-    The input is the exception: the recorder learns its type from the player, once that
-    starts, and the player waits for it (its ``wait_for_subscribers`` counts it)."""
-    readers = _readers(pipeline)
-    expected = {t: readers.get(t, 0) + int(record and t != pipeline.input_topic)
+    The played topics are the exception: the recorder learns their types from the player,
+    once that starts, and the player waits for it (its ``wait_for_subscribers`` counts it)."""
+    readers = input_readers(pipeline)
+    played = (pipeline.input_topic, *pipeline.optional_inputs())
+    expected = {t: readers.get(t, 0) + int(record and t not in played)
                 + int(t == T.DIAGNOSTICS) for t in pipeline.topics()}
     deadline = time.monotonic() + timeout
     while True:
@@ -217,6 +217,7 @@ def pipeline(log_or_bag: str | Path, *, preset: str = "collective_pilot",
     """
     from ..errors import ArmBringupError
 
+    collect = list(collect)
     src = read_collective(Path(log_or_bag), columns=columns)  # bad input: before any start
     if record is not None and Path(record).exists():
         raise ArmBringupError(f"{record}: output already exists")
@@ -224,17 +225,19 @@ def pipeline(log_or_bag: str | Path, *, preset: str = "collective_pilot",
     parameters: dict[str, Any] = {"tlam_level": float(tlam)}
     if srs_gamma:
         parameters["srs_gamma"] = float(srs_gamma)
+    parameters = with_airframe(parameters, src)
     run_settings = settings(preset, cockpit, **parameters)
     collected = [Topic(t, pipeline_description.type_name(t), subscribers=False)
                  for t in collect]
-    messages = src.messages
+    messages, airframe = src.messages, src.airframe
     if seconds is not None:
         first = messages[0][0].stamp_ns if messages else 0
         messages = [m for m in messages if m[0].stamp_ns - first <= seconds * 1e9]
+        airframe = None if airframe is None else airframe[:len(messages)]
     with tempfile.TemporaryDirectory(prefix="arm_pipeline_test_") as scratch:
         # the samples played, as a bag: exactly what read_collective read (any log format,
         # columns mapped, cut to ``seconds``), so ``samples`` counts what the stages get
-        input_path = _input_bag(Path(scratch) / "input", messages, src.metadata,
+        input_path = _input_bag(Path(scratch) / "input", messages, airframe, src.metadata,
                                 pipeline_description)
         nodes = stage_nodes(run_settings, pipeline_description)
         if record is not None:
@@ -244,9 +247,12 @@ def pipeline(log_or_bag: str | Path, *, preset: str = "collective_pilot",
                 pipeline_description, parameters), sort_keys=False, allow_unicode=True))
             nodes.append(recorder_node(record, pipeline_description, metadata_file=meta))
         graph = Graph(nodes, name="arm pipeline (test)")
-        input_readers = _readers(pipeline_description).get(pipeline_description.input_topic, 0)
-        readers = input_readers + int(record is not None) + int(
-            pipeline_description.input_topic in collect)
+        counts = input_readers(pipeline_description)
+        played = [pipeline_description.input_topic] + (
+            [] if airframe is None else pipeline_description.optional_inputs())
+        # on each played topic: its stages, the recorder, the collector if it collects it
+        readers = {t: counts.get(t, 0) + int(record is not None) + int(t in collect)
+                   for t in played}
         with launch_graph(graph, collected, timeout=timeout, require_subscribers=False,
                           domain_id=domain_id) as launched:
             monitor = RunMonitor(launched.domain_id, [

@@ -40,6 +40,7 @@ from .keyboard import (
     KeyboardControls,
 )
 from .lag import DEFAULT_LAG_WARNING_S
+from .parameters import coerce, topic_counts
 from .playback import Playback, PlayOptions
 from .source import PlayMessage, PlaySource, check_topics, load_source
 from .status import DEFAULT_STATUS_HZ, PlayerStatus, StatusLine
@@ -60,33 +61,6 @@ class PlayerError(RosToolsError):
 
 class SubscriberWaitTimeout(PlayerError):
     """``wait_for_subscribers`` was not satisfied in time (a runtime failure: exit code 1)."""
-
-
-def _coerce(name: str, value: Any, default: Any) -> Any:
-    """A parameter value as the type of its default (``-p rate:=2`` is a float rate)."""
-    try:
-        if value is None:
-            return default
-        if isinstance(default, bool):
-            if isinstance(value, bool):
-                return value
-        elif isinstance(default, int):
-            if isinstance(value, int) and not isinstance(value, bool):
-                return value
-        elif isinstance(default, float):
-            if isinstance(value, (int, float)) and not isinstance(value, bool):
-                return float(value)
-        elif isinstance(default, str):
-            if isinstance(value, str):
-                return value
-        elif isinstance(default, list):
-            if isinstance(value, (list, tuple)) and all(isinstance(v, str) for v in value):
-                return list(value)
-            if isinstance(value, str):  # a single topic
-                return [value]
-    except (TypeError, ValueError):
-        pass
-    raise ParameterError(f"parameter '{name}': {value!r} is not a {type(default).__name__}")
 
 
 def _message_class(type_name: str, topic: str) -> type:
@@ -127,6 +101,8 @@ class TracePlayer(Node):
         "topics": ([], "topics to play (empty: all)"),
         "start_paused": (False, "start paused"),
         "wait_for_subscribers": (0, "wait until each played topic has N matched subscriptions"),
+        "wait_for_topic_subscribers": ([], "per-topic N of wait_for_subscribers, as "
+                                           "'TOPIC=N' entries (the other topics keep N)"),
         "wait_for_subscribers_timeout": (30.0, "give up waiting for subscribers after [s]"),
         "wait_acked_timeout": (10.0, "wait at most this long for acknowledgements at the end"),
         "qos_reliable": (False, "offer reliable QoS whatever was recorded"),
@@ -158,7 +134,7 @@ class TracePlayer(Node):
         for name, (default, text) in self.PARAMETERS.items():
             value = self.declare_parameter(
                 name, default, ParameterDescriptor(description=text, dynamic_typing=True)).value
-            p[name] = _coerce(name, value, default)
+            p[name] = coerce(name, value, default)
         topics = [t for t in (p["topics"] or []) if t]
         self.options = PlayOptions(rate=float(p["rate"]), loop=bool(p["loop"]),
                                    start_offset_s=float(p["start_offset"]),
@@ -175,6 +151,7 @@ class TracePlayer(Node):
         self.play_next_timeout = float(p["play_next_timeout"])
         if self.wait_for_subscribers < 0:
             raise ParameterError("wait_for_subscribers must be >= 0")
+        self.topic_subscribers = topic_counts(p["wait_for_topic_subscribers"] or [])
         if int(p["qos_depth"]) < 0:
             raise ParameterError("qos_depth must be >= 0")
         spin_us = float(p["spin_threshold_us"])
@@ -369,7 +346,7 @@ class TracePlayer(Node):
         for param in params:
             if param.name == "rate":
                 try:
-                    self.playback.set_rate(_coerce("rate", param.value, 1.0))
+                    self.playback.set_rate(coerce("rate", param.value, 1.0))
                 except ParameterError as exc:
                     return self._SetParametersResult(successful=False, reason=str(exc))
             elif param.name in self.PARAMETERS:
@@ -391,13 +368,14 @@ class TracePlayer(Node):
             self._thread.join(timeout)
 
     def _wait_for_subscribers(self) -> None:
-        n = self.wait_for_subscribers
-        if n <= 0:
+        wanted = {t: self.topic_subscribers.get(t, self.wait_for_subscribers)
+                  for t in self._topic_pubs}
+        if max(wanted.values(), default=0) <= 0:
             return
         deadline = time.monotonic() + self.wait_for_subscribers_timeout
         while True:
             counts = {t: pub.get_subscription_count() for t, pub in self._topic_pubs.items()}
-            short = {t: c for t, c in counts.items() if c < n}
+            short = {t: c for t, c in counts.items() if c < wanted[t]}
             if not short:
                 return
             if self.playback.stopped:
@@ -406,7 +384,7 @@ class TracePlayer(Node):
                 topic, count = next(iter(short.items()))
                 raise SubscriberWaitTimeout(
                     f"{topic}: {count} matched subscription(s) after "
-                    f"{self.wait_for_subscribers_timeout:g} s, waited for {n}")
+                    f"{self.wait_for_subscribers_timeout:g} s, waited for {wanted[topic]}")
             self.playback.wait_for_stop(0.01)
 
     def _run(self) -> None:

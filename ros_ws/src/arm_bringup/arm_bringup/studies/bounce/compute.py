@@ -32,7 +32,13 @@ from arm_impedance.variants import variants
 from arm_pipeline import topics as T
 
 from ..errors import BounceStudyError
-from ..instants import impedance_stage, recorded_instants, srs_gamma, tlam_level
+from ..instants import (
+    impedance_stage,
+    offer_instant,
+    recorded_instants,
+    srs_gamma,
+    tlam_level,
+)
 
 #: The nominal collective gearing [rad of blade pitch per rad of lever]: the thesis' lever
 #: travel of 35° (4.3.1) over about 17.5° of blade collective (an assumption, docs/decisions.md).
@@ -145,15 +151,17 @@ def analyse_run(path: Path, rotorcraft: HoverRotorcraft, nominal_gearing: float 
     return RunBounce(path, label, meta["preset"], meta["cockpit"], level, out)
 
 
-def _rebuilt(stage, path: Path, instant: tuple[int, bytes, bytes, bytes]):
+def _rebuilt(stage, path: Path, instant: tuple):
     """The stage's result and the feedthrough at one recorded instant (stamp, kinematics,
-    activations, lever payloads), its lever message checked against the recorded bytes.
+    activations, lever payloads, and the airframe's when recorded:
+    :func:`..instants.recorded_instants`), its lever message checked against the recorded
+    bytes.
 
     Raises:
         BounceStudyError: The rebuilt lever message differs from the recorded one.
     """
-    stamp, kin, act, lever = instant
-    produced = stage.offer(T.JOINT_KINEMATICS, kin) + stage.offer(T.MUSCLE_ACTIVATIONS, act)
+    stamp, lever = instant[0], instant[3]
+    produced = offer_instant(stage, instant)
     recomputed = next((d for topic, d in produced if topic == T.IMPEDANCE_LEVER), None)
     if recomputed != lever:
         raise BounceStudyError(

@@ -228,7 +228,7 @@ def nonlinear_coupled(study: Study, factors: Sequence[float] = FACTORS,
     model, hw, config = stage.model, stage.hardware, stage.config
     order = sorted(range(len(recorded)), key=lambda j: abs(recorded[j][0] * 1e-9 - ref.t))
     for j in order:
-        stamp, kin, act, _ = recorded[j]
+        stamp, kin, act = recorded[j][:3]
         q, a = instant_posture(stage, kin, act)
         rest = linearise(model, q, np.zeros(7), a, stage.lever_twist(q))
         full = variants(rest, hw.stiffness, hw.inertia).joint_stiffness[3]

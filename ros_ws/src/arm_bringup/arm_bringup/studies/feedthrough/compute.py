@@ -80,7 +80,7 @@ def _instant(path: Path, time_s: float | None):
         if abs(stamps[pick] - time_s) > 1e-6:
             raise StudyError(f"{path}: no recorded instant at {time_s:g} s (the instants: "
                              + ", ".join(f"{s:g}" for s in stamps) + " s)")
-    _, kin, act, _ = instants[pick]
+    kin, act = instants[pick][1:3]
     q, a = instant_posture(stage, kin, act)
     return stage, float(stamps[pick]), q, a
 

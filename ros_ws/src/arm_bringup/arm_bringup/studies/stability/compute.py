@@ -36,7 +36,13 @@ from arm_pipeline.codecs import dynamics as joint_state
 from arm_pipeline.codecs import kinematics
 
 from ..errors import StudyError
-from ..instants import impedance_stage, recorded_instants, srs_gamma, tlam_level
+from ..instants import (
+    impedance_stage,
+    offer_instant,
+    recorded_instants,
+    srs_gamma,
+    tlam_level,
+)
 
 
 @dataclass(frozen=True)
@@ -199,8 +205,9 @@ def analyse_run(path: Path, grid: int = DEFAULT_GRID, reflexes: Sequence[ReflexG
     level = tlam_level(path, meta)
     stage = impedance_stage(meta, level, srs_gamma(path, meta))
     out = []
-    for stamp, kin, act, lever in instants:
-        produced = stage.offer(T.JOINT_KINEMATICS, kin) + stage.offer(T.MUSCLE_ACTIVATIONS, act)
+    for instant in instants:
+        stamp, kin, act, lever = instant[:4]
+        produced = offer_instant(stage, instant)
         if next((d for topic, d in produced if topic == T.IMPEDANCE_LEVER), None) != lever:
             raise StudyError(f"{path}: the impedance rebuilt at {stamp * 1e-9:.3f} s differs "
                              "from the recorded one (another model version or other settings "
@@ -208,15 +215,19 @@ def analyse_run(path: Path, grid: int = DEFAULT_GRID, reflexes: Sequence[ReflexG
         k = kinematics.decode_arm(kin, stage.joints)
         a = joint_state.decode(act, T.MUSCLE_ACTIVATIONS).position
         twist = stage.lever_twist(k.q)
+        # the cockpit's acceleration at the instant, as the run's stages had it (None: still)
+        base = None if len(instant) < 5 else stage.decode_paired(T.AIRFRAME_ACCELERATION,
+                                                                  instant[4])[1]
         try:
-            levels = stabilising_levels(stage.model, k.q, k.qd, a, twist, VARIANTS, grid)
+            levels = stabilising_levels(stage.model, k.q, k.qd, a, twist, VARIANTS, grid,
+                                        base_acceleration=base)
             srs_level = stabilising_level(stage.model, k.q, k.qd, a, twist, "full", grid,
-                                          srs_gamma=GAMMA)
+                                          srs_gamma=GAMMA, base_acceleration=base)
         except ImpedanceError as exc:
             raise StudyError(f"{path}: at {stamp * 1e-9:.3f} s: {exc}") from None
         # the variants of the relaxed arm with the thesis' K_θ, whatever TLAM level and
         # short-range stiffness the run recorded (the rows add their own terms)
-        relaxed = linearise(stage.model, k.q, k.qd, a, twist)
+        relaxed = linearise(stage.model, k.q, k.qd, a, twist, base_acceleration=base)
         hardware = (stage.hardware.stiffness, stage.hardware.inertia)
         srs = variants(relaxed, *hardware, extra=short_range_stiffness(stage.model, relaxed.joint))
         plain = variants(relaxed, *hardware)
