@@ -358,3 +358,128 @@ def test_clients_connect_subscribe_and_leave_and_the_bridge_keeps_serving(monkey
             assert "Traceback" not in err and "RCLError" not in err, err
         finally:
             bridge.close()
+
+
+# --------------------------------------------------------------------------------------------
+# The subprotocol gate: the old name answered with what to update, everything else relayed
+
+
+def _upgrade(port: int, subprotocols: list[str]) -> bytes:
+    """Send a WebSocket upgrade request offering ``subprotocols`` (none: no header) over a raw
+    socket and return everything the server sends until it closes the connection."""
+    import base64
+    import os
+
+    key = base64.b64encode(os.urandom(16)).decode()
+    lines = ["GET / HTTP/1.1", f"Host: 127.0.0.1:{port}", "Upgrade: websocket",
+             "Connection: Upgrade", f"Sec-WebSocket-Key: {key}", "Sec-WebSocket-Version: 13"]
+    if subprotocols:
+        lines.append(f"Sec-WebSocket-Protocol: {', '.join(subprotocols)}")
+    with socket.create_connection(("127.0.0.1", port), timeout=DEADLINE_S) as sock:
+        sock.sendall(("\r\n".join(lines) + "\r\n\r\n").encode())
+        out = b""
+        while data := sock.recv(65536):
+            out += data
+    return out
+
+
+def test_the_old_subprotocol_is_answered_with_what_to_update_and_one_line():
+    from arm_rostools.foxglove.bridge import (
+        OLD_SUBPROTOCOL,
+        OLD_SUBPROTOCOL_ANSWER,
+        SUBPROTOCOL,
+        FoxgloveBridge,
+    )
+
+    refused: list[str] = []
+    with FoxgloveBridge("127.0.0.1", 0, on_refused=refused.append) as bridge:
+        answer = _upgrade(bridge.port, [OLD_SUBPROTOCOL])
+        head, _, body = answer.partition(b"\r\n\r\n")
+        assert head.split(b"\r\n")[0] == b"HTTP/1.1 400 Bad Request"
+        assert f"Content-Length: {len(body)}".encode() in head.split(b"\r\n")
+        assert body.decode() == OLD_SUBPROTOCOL_ANSWER
+        assert SUBPROTOCOL in body.decode() and "lichtblick#819" in body.decode()
+        # the SDK's own answer to a request without a subprotocol passes through unchanged
+        assert _upgrade(bridge.port, []) == (b"HTTP/1.1 400 Bad Request\r\n\r\n"
+                                             b"Missing expected sec-websocket-protocol header")
+    assert len(refused) == 1, refused
+    assert "\n" not in refused[0]
+    assert f"offered the subprotocol {OLD_SUBPROTOCOL};" in refused[0]
+    assert f"speaks {SUBPROTOCOL}" in refused[0]
+
+
+def test_the_refusal_line_goes_to_stderr_by_default(capfd):
+    from arm_rostools.foxglove.bridge import OLD_SUBPROTOCOL, FoxgloveBridge
+
+    with FoxgloveBridge("127.0.0.1", 0) as bridge:
+        assert _upgrade(bridge.port, [OLD_SUBPROTOCOL]).startswith(b"HTTP/1.1 400 ")
+    err = capfd.readouterr().err
+    lines = [line for line in err.splitlines() if OLD_SUBPROTOCOL in line]
+    assert len(lines) == 1 and lines[0].startswith("Foxglove bridge: refused"), err
+
+
+def test_clients_of_the_current_name_are_relayed_byte_for_byte_and_closed_at_stop():
+    """A client offering both names (as Lichtblick from #819 does) gets foxglove.sdk.v1 through
+    the gate: serverInfo, the channel, and every published payload unchanged and in order;
+    closing the bridge closes its connection."""
+    from arm_rostools.foxglove.bridge import OLD_SUBPROTOCOL, SUBPROTOCOL, FoxgloveBridge
+
+    async def scenario(bridge: FoxgloveBridge) -> None:
+        from tornado.websocket import websocket_connect
+
+        conn = await asyncio.wait_for(websocket_connect(
+            f"ws://127.0.0.1:{bridge.port}", subprotocols=[OLD_SUBPROTOCOL, SUBPROTOCOL]),
+            DEADLINE_S)
+        assert conn.selected_subprotocol == SUBPROTOCOL
+        client = FoxgloveClient(conn)
+        await client.until(lambda: any(o["op"] == "serverInfo" for o in client.json),
+                           "serverInfo")
+        await client.until(lambda: UNTYPED in client.channels(), "advertise")
+        client.send({"op": "subscribe", "subscriptions": [
+            {"id": 3, "channelId": client.channels()[UNTYPED]["id"]}]})
+        deadline = time.monotonic() + DEADLINE_S
+        while UNTYPED not in bridge.demanded():
+            assert time.monotonic() < deadline, "the subscription did not reach the server"
+            await client.pump(0.02)
+        sent = [b"\x00\x01\x00\x00" + struct.pack("<I", 6) + f"m{i:04d}".encode() + b"\x00"
+                for i in range(N)]
+        for i, payload in enumerate(sent):
+            bridge.publish(UNTYPED, payload, 1_000 + i)
+        await client.until(lambda: len(client.data.get(3, [])) >= N, "the published messages")
+        assert client.data[3] == sent
+        bridge.close()
+        await client.until(lambda: client.closed, "close of the connection")
+
+    refused: list[str] = []
+    with FoxgloveBridge("127.0.0.1", 0, on_refused=refused.append) as bridge:
+        bridge.advertise(UNTYPED, UNTYPED_TYPE)
+        asyncio.run(scenario(bridge))
+    assert refused == []
+
+
+@pytest.mark.ros
+def test_the_bridge_process_prints_one_line_for_an_old_client():
+    """`python -m arm_rostools.foxglove`: an old client is one line on stderr, the bridge
+    keeps serving (a current client connects after it) and exits 0 on SIGINT."""
+    from arm_rostools.foxglove.bridge import OLD_SUBPROTOCOL
+
+    with DomainLease() as lease:
+        bridge = BridgeProcess(lease.domain_id, [f"{UNTYPED}:{UNTYPED_TYPE}"])
+        try:
+            port = bridge.port()
+            assert _upgrade(port, [OLD_SUBPROTOCOL]).startswith(b"HTTP/1.1 400 ")
+
+            async def connect() -> None:
+                client = await FoxgloveClient.connect(port)
+                await client.until(lambda: UNTYPED in client.channels(), "advertise")
+                client.conn.close()
+
+            asyncio.run(connect())
+            bridge.proc.send_signal(signal.SIGINT)
+            assert bridge.proc.wait(timeout=DEADLINE_S) == 0
+            err = bridge.proc.stderr.read()
+        finally:
+            bridge.close()
+    lines = [line for line in err.splitlines() if OLD_SUBPROTOCOL in line]
+    assert len(lines) == 1 and f"offered the subprotocol {OLD_SUBPROTOCOL};" in lines[0], err
+    assert "Traceback" not in err

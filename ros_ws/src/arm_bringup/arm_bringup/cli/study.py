@@ -159,6 +159,10 @@ def register(subparsers) -> None:
                     help="with a log: TLAM level(s) in [0, 1], comma-separated (default 0)")
     bo.add_argument("-j", "--jobs", type=positive_int, default=1,
                     help="with a log: local worker processes for its runs (default 1)")
+    bo.add_argument("--no-airframe", dest="airframe", action="store_false",
+                    help="with a log: process it as if the cockpit stood still (default: the "
+                         "airframe's acceleration, when the log has it, is the stages' base "
+                         "acceleration)")
     bo.add_argument("--inflow", choices=("quasi-steady", "dynamic"), default="quasi-steady",
                     help="the rotor's inflow: quasi-steady momentum (default) or one-state "
                          "dynamic inflow (Pitt-Peters, apparent mass (8/3) rho R^3)")
@@ -461,13 +465,16 @@ def _bounce_runs(args: argparse.Namespace) -> list[Path]:
         spec = sweep.SweepSpec(tuple(args.preset or ("collective_pilot",)), ("collective",),
                                tuple(args.tlam or (0.0,)))
         results = sweep.run_sweep(sweep.items([p], spec), Path(args.output) / "runs",
-                                  jobs=args.jobs)
+                                  jobs=args.jobs,
+                                  parameters=None if args.airframe else {
+                                      "airframe_acceleration": False})
         failed = [r for r in results if not r.ok]
         if failed:
             raise BounceStudyError(f"{p}: {len(failed)} of {len(results)} runs failed, first: "
                                    f"{failed[0].error}")
         return [Path(r.bag) for r in results]
-    if args.preset is not None or args.tlam is not None:
-        raise BounceStudyError(f"{p}: --preset and --tlam apply to a log; a run was recorded "
-                               "with its own (give a log, or a folder of runs of arm process)")
+    if args.preset is not None or args.tlam is not None or not args.airframe:
+        raise BounceStudyError(f"{p}: --preset, --tlam and --no-airframe apply to a log; a run "
+                               "was recorded with its own (give a log, or a folder of runs of "
+                               "arm process)")
     return find_runs(p)
