@@ -150,6 +150,20 @@ def test_arm_process_records_it_and_no_airframe_equals_a_log_without_the_column(
     again = codec.decode_lever(next(BagReader(with_it).messages([T.IMPEDANCE_LEVER])).data)
     assert row.k_with == again.stiffness and row.t == pytest.approx(2.5)
     assert compare(without) == []
+    # arm study airframe writes the run's table; its report shows it, and the lever figure's
+    # CSV carries a_z beside the lever, sample by sample
+    from conftest import run_study_cli
+
+    from arm_bringup.studies.report.page import write_report
+
+    assert run_study_cli(["study", "airframe", str(with_it)]) == 0
+    index = write_report(with_it, tmp_path / "report")
+    text = index.read_text()
+    assert 'id="airframe"' in text and "arm study airframe" in text
+    lever_csv = (tmp_path / "report" / "lever.csv").read_text().splitlines()
+    assert lever_csv[0].endswith(",airframe acceleration [m/s^2]") and len(lever_csv) == 2992
+    first = airframe.decode(next(BagReader(with_it).messages([T.AIRFRAME_ACCELERATION])).data)
+    assert float(lever_csv[1].split(",")[-1]) == first[1]
 
 
 def test_asking_for_it_without_airframe_data_is_refused(tmp_path):

@@ -82,7 +82,9 @@ def test_bad_arguments_are_refused(instants):
 def test_the_study_writes_what_the_run_s_instants_give(tmp_path, instants, capsys):
     """``arm study stability`` on an 8 s run: two instants, rebuilt from the bag, equal to the
     direct computation at the same (q, q̇, a) decoded from the bag; each run's rows beside it."""
-    run = process(short_log(tmp_path, 800), tmp_path / "run").output
+    # the cockpit standing still, as the fixture's instants (static optimisation in g alone)
+    run = process(short_log(tmp_path, 800), tmp_path / "run",
+                  parameters={"airframe_acceleration": False}).output
     index = write_report(run)
     assert 'id="stability"' not in index.read_text()
     assert run_study_cli(["study", "stability", str(run), "-o", str(tmp_path / "out"), "--grid",

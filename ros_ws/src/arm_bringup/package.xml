@@ -29,6 +29,10 @@
   <exec_depend>python3-tqdm</exec_depend>
   <exec_depend>python3-dask</exec_depend>
   <exec_depend>python3-distributed</exec_depend>
+  <!-- the report reads MCAP chunks itself (studies/report/payloads.py) -->
+  <exec_depend>python3-mcap</exec_depend>
+  <exec_depend>python3-zstandard</exec_depend>
+  <exec_depend>python3-lz4</exec_depend>
   <!-- arm_bringup.testing: pipeline_fixture is a pytest fixture -->
   <exec_depend>python3-pytest</exec_depend>
 

@@ -125,7 +125,9 @@ def build_graphs(input_path: Path, output: Path, rate: float, settings: Mapping[
 def _pipeline_ready(monitor: RunMonitor, pipeline: Pipeline) -> Callable[[], bool]:
     """Whether the recorder subscribes to every stage output, every stage's diagnostics
     publisher is matched with the monitor and the stages reading the input subscribe to it."""
-    outputs = [t for t in pipeline.topics() if t != pipeline.input_topic]
+    # the played topics' types reach the recorder with the player, which waits for it
+    played = (pipeline.input_topic, *pipeline.optional_inputs())
+    outputs = [t for t in pipeline.topics() if t not in played]
     # the stages reading the input, by name: the player's subscriber count alone could be met
     # by a viewer (the Foxglove bridge) before them
     readers = [e.name for e in pipeline.entries

@@ -19,6 +19,18 @@ def register(subparsers) -> None:
     rep.set_defaults(func=cmd_report)
 
 
+def written_line(index: Path, seconds: float) -> str:
+    """What ``arm report`` prints once the page is written: the page, how many figures and
+    CSVs it links and their size, and the time it took."""
+    from ..studies.report.page import report_files
+
+    pngs, csvs = report_files(index)
+    size = sum(p.stat().st_size for p in (index, *pngs, *csvs) if p.is_file())
+    return (f"wrote {index}: {len(pngs)} figure{'s' * (len(pngs) != 1)} (PNG) and "
+            f"{len(csvs)} CSV{'s' * (len(csvs) != 1)}, {size / 1e6:.1f} MB in all, in "
+            f"{seconds:.1f} s")
+
+
 def cmd_report(args: argparse.Namespace) -> int:
     import time
 
@@ -29,5 +41,5 @@ def cmd_report(args: argparse.Namespace) -> int:
     start = time.perf_counter()
     writer = write_sweep_report if is_sweep(args.run_dir) else write_report
     index = writer(args.run_dir, args.output)
-    print(f"wrote {index} in {time.perf_counter() - start:.1f} s")
+    print(written_line(index, time.perf_counter() - start))
     return 0

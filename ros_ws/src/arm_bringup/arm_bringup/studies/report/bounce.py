@@ -12,6 +12,7 @@ from numpy.typing import NDArray
 
 from ..errors import ReportError
 from ..results import FigureEntry, bounce_csv, columns_text, figure, read_rows, rendered
+from .plots import instant_style
 from .run_data import RunData
 
 
@@ -60,24 +61,27 @@ def bounce_figure(run: RunData, rows: list[dict[str, str]]) -> FigureEntry:
     craft = rows[0]["rotorcraft"]
     # a table written before the loop elements existed had none of them
     elements = rows[0].get("loop_elements") or "quasi-steady inflow; none"
+    style = instant_style(t)
     fig = figure(9.0, 4.2)
     ax, ax2 = fig.subplots(1, 2)
     # the gain-free comparison: the static feedthrough at which each shape goes critical at
     # the nominal gearing, G_crit |H(0)| / G_nom [deg/g], beside the arm's own static gain
     per_g = math.degrees(1.0) * 9.80665 / nominal
-    ax.semilogy(t, cols["critical_loop_gain_rad_per_mps2"] * per_g, "o-", color="tab:blue",
-                label="identified arm: critical")
-    ax.semilogy(t, cols["mayo_critical_loop_gain_rad_per_mps2"] * per_g, "s--", color="k",
-                label="Mayo's shape: critical")
-    ax.semilogy(t, np.abs(cols["static_gain_deg_per_g"]), "^:", color="tab:red",
-                label="identified arm: its own |static gain|")
+    ax.semilogy(t, cols["critical_loop_gain_rad_per_mps2"] * per_g, marker="o",
+                color="tab:blue", label="identified arm: critical", **style)
+    ax.semilogy(t, cols["mayo_critical_loop_gain_rad_per_mps2"] * per_g, marker="s",
+                color="k", label="Mayo's shape: critical", **style)
+    ax.semilogy(t, np.abs(cols["static_gain_deg_per_g"]), marker="^", color="tab:red",
+                label="identified arm: its own |static gain|", **style)
     ax.set_xlabel("frozen instant t [s]")
     ax.set_ylabel(f"static feedthrough [deg/g]\ncritical at G = {nominal:g}")
     ax.set_title(f"loss of stability, {craft}\nloop elements: {elements}", fontsize=8)
     ax.legend(fontsize=8)
     ax.grid(True, alpha=0.3)
-    ax2.plot(t, cols["bounce_damping_ratio"], "o-", color="tab:blue", label="identified arm")
-    ax2.plot(t, cols["mayo_bounce_damping_ratio"], "s--", color="k", label="Mayo's dynamics")
+    ax2.plot(t, cols["bounce_damping_ratio"], marker="o", color="tab:blue",
+             label="identified arm", **style)
+    ax2.plot(t, cols["mayo_bounce_damping_ratio"], marker="s", color="k",
+             label="Mayo's dynamics", **style)
     ax2.axhline(0.0, color="0.6", lw=0.8)
     ax2.set_xlabel("frozen instant t [s]")
     ax2.set_ylabel("bounce damping ratio [-]")

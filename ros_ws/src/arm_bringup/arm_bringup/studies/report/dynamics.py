@@ -11,7 +11,8 @@ from numpy.typing import NDArray
 from arm_pipeline import topics as T
 
 from ..results import FigureEntry, columns_text, figure, rendered
-from .plots import instant_marks, plotted, readable, series_grid
+from .csv_text import columns_csv
+from .plots import instant_marks, plotted, readable, series_grid, sig
 from .run_data import RunData
 
 #: Muscles shown per group in the activation figures (thesis Figs. 41-42: the most active).
@@ -52,7 +53,7 @@ def joint_torques_figure(run: RunData) -> FigureEntry:
     if extra is not None:
         cols += list(extra.T)
         header += [f"{n} reserve [N m]" for n in tq.names]
-    text = columns_text(header, cols)
+    text = columns_csv(header, cols)
     reserve_note = ("Dashed red: the reserve actuators' torque, the part the muscles cannot "
                     "produce, drawn where it exceeds 1e-3 N m." if extra is not None else
                     "The bag has no reserve torques aligned with these samples.")
@@ -82,11 +83,11 @@ def activation_figure(run: RunData, group: str) -> FigureEntry | None:
     if not members:
         return None
     top = sorted(members, key=lambda i: -mean[i])[:TOP_MUSCLES]
-    fig = figure(9.5, 4.6, layout="constrained")
+    fig = figure(9.5, 4.6)
     ax = fig.add_subplot(1, 1, 1)
     for i in top:
         ax.plot(*plotted(act.t, act.activation[:, i]), lw=1.2,
-                label=f"{labels[i]} (mean {mean[i]:.3f})")
+                label=f"{labels[i]} (mean {sig(mean[i])})")
     instant_marks(ax, run)
     ax.set_xlabel("sample time t [s]")
     ax.set_ylabel("activation a [-]")
@@ -97,12 +98,14 @@ def activation_figure(run: RunData, group: str) -> FigureEntry | None:
     ax.set_title(f"Most active {short} muscles (as thesis {thesis})", fontsize=10)
     ax.set_ylim(bottom=0.0)
     ax.grid(True, alpha=0.3)
-    fig.legend(*ax.get_legend_handles_labels(), fontsize=8, loc="outside right upper")
+    fig.subplots_adjust(left=0.07, right=0.655, bottom=0.11, top=0.92)
+    fig.legend(*ax.get_legend_handles_labels(), fontsize=8, loc="upper left",
+               bbox_to_anchor=(0.665, 0.92), frameon=False)
     png, size = rendered(fig)
     names = [act.names[i] for i in top]
-    text = columns_text(["t [s]", *[f"{n} activation [-]" for n in names],
-                     *[f"{n} force [N]" for n in names]],
-                    [act.t, *act.activation[:, top].T, *act.force[:, top].T])
+    text = columns_csv(["t [s]", *[f"{n} activation [-]" for n in names],
+                        *[f"{n} force [N]" for n in names]],
+                       [act.t, *act.activation[:, top].T, *act.force[:, top].T])
     return FigureEntry(
         f"activations_{group}", f"Activations: {group}",
         f"Activation a in [0, 1] of the {len(top)} most active muscles (by mean activation "
@@ -118,7 +121,7 @@ def muscles_mean_figure(run: RunData) -> FigureEntry:
     mean, labels, groups = ranked(run)
     peak = act.activation.max(axis=0)
     idx = np.arange(1, len(mean) + 1)
-    fig = figure(10.0, 4.4)
+    fig = figure(10.0, 4.8)
     ax = fig.add_subplot(1, 1, 1)
     colours = ["tab:blue" if g == "shoulder" else "tab:orange" for g in groups]
     ax.bar(idx, mean, color=colours, width=0.7)
@@ -134,7 +137,7 @@ def muscles_mean_figure(run: RunData) -> FigureEntry:
     ax.set_title("Mean activation of each muscle over the run (thesis order, Tables 5-6)",
                  fontsize=10)
     ax.grid(True, axis="y", alpha=0.3)
-    fig.tight_layout()
+    fig.subplots_adjust(left=0.07, right=0.99, bottom=0.38, top=0.93)
     png, size = rendered(fig)
     text = columns_text(["number", "muscle", "label", "group", "mean activation [-]",
                      "peak activation [-]", "mean force [N]", "peak force [N]"],

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..results import FigureEntry, columns_text, rendered
+from ..results import FigureEntry, rendered
+from .csv_text import columns_csv
 from .plots import series_grid
 from .run_data import RunData
 
@@ -17,8 +18,8 @@ def joint_angles_figure(run: RunData) -> FigureEntry:
                        "Joint angles of the IK (coordinates of docs/interfaces.md)", run,
                        "tab:blue")
     png, size = rendered(fig)
-    text = columns_text(["t [s]", *[f"{n} [rad]" for n in js.names]],
-                    [js.t, *js.values.T])
+    text = columns_csv(["t [s]", *[f"{n} [rad]" for n in js.names]],
+                       [js.t, *js.values.T])
     return FigureEntry(
         "joint_angles", "Joint angles",
         f"The seven joint angles q of the inverse kinematics ({run.joints_topic}) in degrees, "

@@ -9,6 +9,7 @@ from arm_pipeline import topics as T
 from arm_pipeline.codecs.impedance import VARIANT_ROWS
 
 from ..results import FigureEntry, columns_text, figure, rendered
+from .plots import instant_style
 from .run_data import RunData
 
 #: How each variant is named on the page and in the CSV's headers.
@@ -16,6 +17,8 @@ LABELS = {"intrinsic": "K_θ (thesis)", "gravity": "K_θ + K_g", "geometric": "K
           "full": "K_θ + G + K_g (full)"}
 COLOURS = {"intrinsic": "tab:blue", "gravity": "tab:green", "geometric": "tab:orange",
            "full": "black"}
+#: Each variant's marker (its values are drawn at the frozen instants as markers).
+MARKERS = {"intrinsic": "o", "gravity": "s", "geometric": "^", "full": "D"}
 
 
 def unstable_times(run: RunData) -> list[float]:
@@ -33,19 +36,19 @@ def terms_figure(run: RunData) -> FigureEntry:
     imp = run.impedance
     assert imp is not None and imp.variants is not None
     t = imp.t
+    style = instant_style(t)
     fig = figure(9.0, 6.5)
     top, bottom = fig.subplots(2, 1, sharex=True)
     for variant in VARIANT_ROWS:
-        top.plot(t, imp.variant_value(variant, "k_lever"), "o-", ms=4, lw=1.2,
-                 color=COLOURS[variant], label=LABELS[variant])
-        bottom.plot(t, imp.variant_value(variant, "lowest_stiffness"), "o-", ms=4, lw=1.2,
-                    color=COLOURS[variant], label=LABELS[variant])
+        for ax, name in ((top, "k_lever"), (bottom, "lowest_stiffness")):
+            ax.plot(t, imp.variant_value(variant, name), marker=MARKERS[variant], ms=4,
+                    lw=1.2, color=COLOURS[variant], label=LABELS[variant], **style)
     flagged = unstable_times(run)
     if flagged:
         low = imp.variant_value("full", "lowest_stiffness")
         bad = ~(low > 0.0)
-        bottom.plot(t[bad], low[bad], "o", ms=9, mfc="none", mec="tab:red", mew=1.5,
-                    label="not statically stable (full)")
+        bottom.plot(t[bad], low[bad], marker="o", ls="None", ms=9, mfc="none", mec="tab:red",
+                    mew=1.5, label="not statically stable (full)")
     for ax, label in ((top, "lever stiffness k [N m/rad]"),
                       (bottom, "lowest eigenvalue of the\nreduced stiffness [N m/rad]")):
         ax.axhline(0.0, color="0.4", lw=0.8)
@@ -55,7 +58,7 @@ def terms_figure(run: RunData) -> FigureEntry:
     bottom.set_xlabel("frozen instant t [s]")
     fig.suptitle("Every linearisation term: the lever stiffness and the static stability on "
                  "the lever", fontsize=10)
-    fig.tight_layout()
+    fig.subplots_adjust(left=0.1, right=0.985, bottom=0.08, top=0.93, hspace=0.08)
     png, size = rendered(fig)
     header, columns = ["t [s]"], [t]
     for name, unit in (("k_lever", "N m/rad"), ("natural_frequency", "rad/s"),

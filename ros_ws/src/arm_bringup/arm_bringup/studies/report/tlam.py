@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..results import FigureEntry, columns_text, figure, rendered
-from .plots import readable
+from .plots import instant_style, readable
 from .run_data import RunData
 
 
@@ -25,17 +25,18 @@ def tlam_figure(run: RunData) -> FigureEntry:
     gk = np.array([float(r[1].get("tlam_mean_stiffness_gain", "nan")) for r in rows])
     gr = np.array([float(r[1].get("tlam_mean_damping_gain", "nan")) for r in rows])
     sat = [r[1].get("tlam_saturating_muscle", "") for r in rows]
+    style = instant_style(t)
     fig = figure(9.0, 4.2)
     ax, ax2 = fig.subplots(1, 2)
-    ax.plot(t, gk, "o-", color="tab:blue", label="tr K / tr K(a_min)")
-    ax.plot(t, gr, "s-", color="tab:red", label="tr R / tr R(a_min)")
+    ax.plot(t, gk, marker="o", color="tab:blue", label="tr K / tr K(a_min)", **style)
+    ax.plot(t, gr, marker="s", color="tab:red", label="tr R / tr R(a_min)", **style)
     ax.axhline(1.0, color="0.6", lw=0.8)
     ax.set_xlabel("frozen instant t [s]")
     ax.set_ylabel("gain over the minimum activation [-]")
     ax.set_title(f"impedance gain at TLAM level {level[0]:g} k_max", fontsize=9)
     ax.legend(fontsize=8)
     ax.grid(True, alpha=0.3)
-    ax2.plot(t, kmax, "o-", color="k")
+    ax2.plot(t, kmax, marker="o", color="k", **style)
     previous = None
     for ti, ki, s in zip(t, kmax, sat):  # the saturating muscle where it changes
         if s != previous:
@@ -48,7 +49,7 @@ def tlam_figure(run: RunData) -> FigureEntry:
     ax2.margins(y=0.25)
     ax2.grid(True, alpha=0.3)
     fig.suptitle("Torque-less activation modes (as thesis Fig. 45, one level)", fontsize=10)
-    fig.tight_layout()
+    fig.subplots_adjust(left=0.08, right=0.985, bottom=0.12, top=0.86, wspace=0.25)
     png, size = rendered(fig)
     text = columns_text(["t [s]", "tlam_level [fraction of k_max]", "k_max [-]",
                      "saturating muscle", "tr K / tr K(a_min) [-]", "tr R / tr R(a_min) [-]"],
