@@ -452,7 +452,8 @@ def test_cli_bag_info_verify_reindex(small_bag):
     assert lines[1] == "Files:             run_0.mcap"
     assert "Storage id:        mcap" in lines and "ROS Distro:        jazzy" in lines
     assert "Messages:          900" in lines
-    assert lines[-2] == "Service:           0"
+    assert lines[-3] == "Service:           0"
+    assert lines[-1] == "Custom data:       source: synthetic"  # after rosbag2's fields
     assert ("Topic information: Topic: /arm/joint_states | Type: sensor_msgs/msg/JointState | "
             "Count: 300 | Serialization Format: cdr") in lines
     assert any(line.startswith("Duration:          0.299002000s") for line in lines)

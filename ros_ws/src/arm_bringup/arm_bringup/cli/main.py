@@ -15,11 +15,15 @@ import argparse
 import sys
 
 from arm_rostools.cli import bag as cli_bag
+from arm_rostools.cli import daemon as cli_daemon
 from arm_rostools.cli import foxglove as cli_foxglove
+from arm_rostools.cli import interface as cli_interface
 from arm_rostools.cli import launch as cli_launch
 from arm_rostools.cli import node as cli_node
+from arm_rostools.cli import param as cli_param
 from arm_rostools.cli import play as cli_play
 from arm_rostools.cli import record as cli_record
+from arm_rostools.cli import service as cli_service
 from arm_rostools.cli import topic as cli_topic
 
 from . import model as cli_model
@@ -69,6 +73,10 @@ def build_parser() -> argparse.ArgumentParser:
     cli_launch.register(sub)
     cli_topic.register(sub)
     cli_node.register(sub)
+    cli_service.register(sub)
+    cli_param.register(sub)
+    cli_interface.register(sub)
+    cli_daemon.register(sub)
     cli_foxglove.register(sub, default_topics=_pipeline_topics,
                           default_name="every pipeline topic")
     return parser

@@ -69,3 +69,19 @@ def format_info(bag: BagReader) -> str:
     else:
         lines.append("Service information: ")
     return "\n".join(lines) + "\n"
+
+
+def format_custom_data(custom: dict[str, str]) -> str:
+    """The ``Custom data:`` section ``arm bag info`` adds after rosbag2's fields (``ros2 bag
+    info`` does not print ``custom_data``): one ``key: value`` per line in the bag's order,
+    aligned as the other fields, the further lines of a multi-line value two spaces deeper;
+    nothing for a bag without custom data."""
+    lines = []
+    for key, value in custom.items():
+        first, *rest = str(value).splitlines() or [""]
+        lines.append(f"{key}: {first}")
+        lines += ["  " + line for line in rest]
+    if not lines:
+        return ""
+    return "Custom data:       " + lines[0] + "\n" + "".join(INDENT + line + "\n"
+                                                            for line in lines[1:])

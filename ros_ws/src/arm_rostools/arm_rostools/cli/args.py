@@ -42,3 +42,10 @@ def add_spin_time(parser: argparse.ArgumentParser, default: float) -> None:
     parser.add_argument("--spin-time", type=seconds, default=default, metavar="S",
                         help=f"discovery time before printing (default {default:g} s: localhost "
                              "discovery sometimes needs up to ~3 s to find every node)")
+
+
+def add_no_daemon(parser: argparse.ArgumentParser) -> None:
+    """``--no-daemon``: ask a fresh node, not the domain's discovery daemon (ros2cli's)."""
+    parser.add_argument("--no-daemon", action="store_true",
+                        help="do not use (or start) the discovery daemon: a fresh node asks "
+                             "the graph, as the first command in a domain does")

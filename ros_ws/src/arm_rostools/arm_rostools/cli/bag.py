@@ -14,12 +14,14 @@ import argparse
 import sys
 
 from ..bags import BagCorruptError, BagReader, format_info, reindex, verify
+from ..bags.info import format_custom_data
 
 
 def bag_info(args: argparse.Namespace, out=None) -> int:
     out = out or sys.stdout
     bag = BagReader(args.bag)
     out.write(format_info(bag))
+    out.write(format_custom_data(bag.custom_metadata))
     if getattr(args, "verbose", False):
         for topic in bag.topics:
             out.write(f"\n{topic.name}\n  type hash: {topic.type_hash or '-'}\n"

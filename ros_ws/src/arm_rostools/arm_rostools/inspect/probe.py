@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import os
 import time
+from collections.abc import Callable
 from typing import Any
 
 from .. import graph_query
@@ -23,6 +24,18 @@ from ..graph_query import TopicTypeError
 #: new participant finds most others within 0.5 s, but about one time in three it finds one of
 #: them only 2-3.1 s later (a lost first exchange is repaired at the next 3 s period).
 DEFAULT_SPIN_TIME = 3.5
+#: A listing is settled when nothing changed for this long [s] after the spin time ...
+SETTLE_QUIET_S = 0.3
+#: ... or this long after it, whatever still changes [s].
+SETTLE_EXTRA_S = 2.0
+
+
+def is_settled(age_s: float, quiet_s: float, spin_time: float) -> bool:
+    """Whether a view of the graph ``age_s`` seconds after joining, unchanged for ``quiet_s``
+    seconds, is what a command may print: the rule of :meth:`GraphProbe.settle`, which the
+    discovery daemon (:mod:`arm_rostools.daemon`) applies from the moment it joined."""
+    return age_s >= spin_time and (quiet_s >= SETTLE_QUIET_S
+                                   or age_s >= spin_time + SETTLE_EXTRA_S)
 
 
 def domain_from_env() -> int:
@@ -38,6 +51,23 @@ def domain_from_env() -> int:
         raise InspectError(f"ROS_DOMAIN_ID={value} is out of the valid range 0..232")
     return value
 
+
+def full_name(topic: str, node_name: str = "_arm_cli", namespace: str = "/", *,
+              what: str = "topic") -> str:
+    """The full name of a topic or service (``what``) name as the node
+    ``namespace/node_name`` would expand it (``chatter`` -> ``/chatter``); :class:`InspectError`
+    if it is invalid."""
+    from rclpy.exceptions import InvalidTopicNameException
+    from rclpy.expand_topic_name import expand_topic_name
+    from rclpy.validate_full_topic_name import validate_full_topic_name
+
+    try:
+        name = expand_topic_name(topic, node_name, namespace)
+        validate_full_topic_name(name)
+    except (InvalidTopicNameException, ValueError, Exception) as exc:
+        reason = str(exc).splitlines()[0] if str(exc) else "invalid"
+        raise InspectError(f"invalid {what} name '{topic}': {reason}") from None
+    return name
 
 
 class GraphProbe:
@@ -64,7 +94,8 @@ class GraphProbe:
 
     def settle(self, spin_time: float, snapshot) -> Any:
         """Let discovery run for at least ``spin_time`` s and until ``snapshot()`` has not
-        changed for 0.3 s (at most ``spin_time`` + 2 s); return the last snapshot."""
+        changed for :data:`SETTLE_QUIET_S` (at most ``spin_time`` + :data:`SETTLE_EXTRA_S`);
+        return the last snapshot."""
         start = time.monotonic()
         last = snapshot()
         changed = start
@@ -74,30 +105,24 @@ class GraphProbe:
             current = snapshot()
             if current != last:
                 last, changed = current, now
-            if now - start >= spin_time and (now - changed >= 0.3
-                                             or now - start >= spin_time + 2.0):
+            if is_settled(now - start, now - changed, spin_time):
                 return last
 
     def full_topic_name(self, topic: str) -> str:
-        from rclpy.exceptions import InvalidTopicNameException
-        from rclpy.expand_topic_name import expand_topic_name
-        from rclpy.validate_full_topic_name import validate_full_topic_name
+        return full_name(topic, self.node.get_name(), self.node.get_namespace())
 
-        try:
-            name = expand_topic_name(topic, self.node.get_name(), self.node.get_namespace())
-            validate_full_topic_name(name)
-        except (InvalidTopicNameException, ValueError, Exception) as exc:
-            reason = str(exc).splitlines()[0] if str(exc) else "invalid"
-            raise InspectError(f"invalid topic name '{topic}': {reason}") from None
-        return name
-
-    def wait_for_topic(self, topic: str, timeout: float) -> tuple[str, type, list]:
+    def wait_for_topic(self, topic: str, timeout: float,
+                       publishers: Callable[[str], list] | None = None
+                       ) -> tuple[str, type, list]:
         """Wait until ``topic`` has a publisher; return (full name, message class,
-        publisher infos). :class:`TopicNotFoundError` after ``timeout`` s."""
+        publisher infos). :class:`TopicNotFoundError` after ``timeout`` s. ``publishers``:
+        who asks the graph (default this probe's node; the daemon's view, which needs no
+        discovery, when one runs)."""
         name = self.full_topic_name(topic)
+        publishers = publishers or self.node.get_publishers_info_by_topic
         deadline = time.monotonic() + timeout
         while True:
-            pubs = self.node.get_publishers_info_by_topic(name)
+            pubs = publishers(name)
             if pubs:
                 break
             if time.monotonic() >= deadline:
