@@ -96,7 +96,9 @@ def test_the_study_s_nonlinear_runs_are_the_library_s(setup, tmp_path):
     from arm_bringup.studies.bounce.nonlinear import nonlinear_coupled
 
     _, _, pilot, craft, g_crit = setup
-    run = process(short_log(tmp_path, 2800), tmp_path / "run").output
+    # the cockpit standing still, as the fixture's instants (activations solved in g alone)
+    run = process(short_log(tmp_path, 2800), tmp_path / "run",
+                  parameters={"airframe_acceleration": False}).output
     study = compute.run_study([run], craft, loop_path=PATH)
     assert [round(i.t, 1) for i in study.runs[0].instants] == [2.5, 7.5, 12.5, 17.5, 22.5, 27.5]
     assert round(compute.reference_instant(study)[1].t, 1) != 27.5

@@ -35,7 +35,9 @@ def test_import_log_writes_the_trace_with_log_time_stamps(tmp_path):
     bag = BagReader(out)
     assert count == len(trace) == bag.topic("/inceptor/collective").count == 60001
     assert "SYNTHETIC" in bag.custom_metadata["provenance"]
-    msgs = list(bag.messages())
+    msgs = list(bag.messages(["/inceptor/collective"]))
+    # the sample has the airframe's motion: its acceleration beside, one message per sample
+    assert bag.topic("/airframe/acceleration").count == 60001
     for k in (0, 1, 12345, 60000):
         m = msgs[k]
         s = deserialize_collective(m.data)

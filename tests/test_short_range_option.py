@@ -83,7 +83,8 @@ def test_a_run_with_srs_records_it_and_the_studies_rebuild_it(tmp_path, capsys):
     plain_run = process(log, tmp_path / "plain").output
     plain_meta, plain_instants = recorded_instants(plain_run)
     assert "srs_gamma" not in plain_meta
-    for (_, _, _, lever), (_, _, _, plain_lever) in zip(instants, plain_instants, strict=True):
+    for srs_instant, plain_instant in zip(instants, plain_instants, strict=True):
+        lever, plain_lever = srs_instant[3], plain_instant[3]
         k_srs = codec.decode_lever(lever).stiffness
         k_plain = codec.decode_lever(plain_lever).stiffness
         assert k_srs > 5 * k_plain
