@@ -267,3 +267,21 @@ def test_placement_is_a_rigid_motion():
             # muscles are intrinsic: lengths do not depend on where the arm is
             np.testing.assert_allclose(placed.muscle_lengths(q), base.muscle_lengths(q),
                                        rtol=0, atol=1e-13)
+
+
+def test_the_left_arm_s_skeleton_is_the_right_arm_s_mirror():
+    """The marker bone points (shoulder, elbow, wrist, grip) of the left arm are the right
+    arm's mirrored in the sagittal plane (y → −y), as its bodies and grip are. The wrist was
+    2d (3.1 cm) off before its forearm-frame offset was mirrored like the frames."""
+    from arm_model import ArmModel
+
+    left = ArmModel.preset("collective_pilot", "left")
+    right = ArmModel.preset("collective_pilot", "right")
+    mirror = np.diag([1.0, -1.0, 1.0])
+    rng = np.random.default_rng(7)
+    for _ in range(5):
+        q = rng.uniform(-0.5, 0.8, 7)
+        np.testing.assert_allclose(left.skeleton(q)[1], right.skeleton(q)[1] @ mirror,
+                                   rtol=0, atol=1e-14)
+        np.testing.assert_allclose(left.hand_pose(q)[0], mirror @ right.hand_pose(q)[0],
+                                   rtol=0, atol=1e-14)

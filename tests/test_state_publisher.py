@@ -129,11 +129,12 @@ def test_the_arm_under_the_cockpit_frame_meets_the_markers():
         # shoulder, elbow and grip: the marker bone points
         for role, point in zip(("humerus", "ulna", "grip"), bones[[0, 1, 3]]):
             np.testing.assert_allclose(poses[names[role]][:3, 3], point, rtol=0, atol=1e-12)
-        # the wrist from the model's hand frame: ArmModel.skeleton places a left arm's wrist
-        # without mirroring the radius-frame offset (0, -d, 0), so its marker point is not used
+        # the wrist: the marker's bone point, and the model's hand frame
         origins, rotations = model.body_poses(q)
         np.testing.assert_allclose(poses[names["hand_pivot"]][:3, 3],
                                    origins[4] + rotations[4] @ wrist_in_hand, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(poses[names["hand_pivot"]][:3, 3], bones[2], rtol=0,
+                                   atol=1e-12)
     # the added joint is the identity from the cockpit to the URDF's world
     first = fixed_transforms(tree)[0]
     assert (first.header.frame_id, first.child_frame_id) == (WORLD_FRAME, "world")

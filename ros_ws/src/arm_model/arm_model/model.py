@@ -225,7 +225,10 @@ class ArmModel:
         origins, rotations = self.body_poses(q)
         grip, _ = self.hand_pose(q)
         p = self.params
-        wrist = origins[3] + rotations[3] @ np.array([p.forearm_length, -p.axis_offset, 0.0])
+        # the wrist in the forearm's frame of the right-arm model, mirrored like the frames
+        # (a left arm's world rotations are S R S: the offset needs its S too)
+        wrist = origins[3] + rotations[3] @ (self._s @ np.array([p.forearm_length,
+                                                                 -p.axis_offset, 0.0]))
         chain = np.array([origins[1], origins[2], wrist, grip])
         return chain[:3], chain
 
