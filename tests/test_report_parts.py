@@ -101,6 +101,24 @@ def test_frozen_instants_are_markers_unless_dense():
     assert instant_style(np.arange(0.0, 1.0, plots.DENSE_INSTANTS_S * 1.01)) == {"ls": "None"}
 
 
+def test_the_sweep_page_draws_the_frozen_instants_as_markers_too(monkeypatch):
+    """The sweep page's lever figure follows the run report's rule: an item's values at the
+    default schedule's instants are markers with no line between them; dense ones a curve."""
+    from arm_bringup.studies.report import sweep_report
+
+    drawn = []
+    monkeypatch.setattr(sweep_report, "rendered",
+                        lambda fig: (drawn.append(fig), (b"", (1, 1)))[1])
+    sparse = np.arange(2.5, 60.0, 5.0)
+    dense = np.arange(0.0, 3.0, 0.01)
+    runs = [sweep_report.SweepRun({"item": name, "status": "ok"}, t, 9.0 + 0 * t, 1.4 + 0 * t)
+            for name, t in (("frozen", sparse), ("every 10", dense))]
+    sweep_report._lever_runs_figure(runs)
+    styles = {line.get_label(): (line.get_linestyle(), line.get_marker())
+              for ax in drawn[0].axes for line in ax.get_lines()}
+    assert styles == {"frozen": ("None", "o"), "every 10": ("-", "o")}
+
+
 def test_every_number_printed_has_four_significant_digits():
     assert [sig(x) for x in (60.00000000000001, 999.9999999999999, 0.0, 2.5, 7.500000000000001,
                              0.0705, 9.2406971, 123456.0, -1.5e-7)] == \

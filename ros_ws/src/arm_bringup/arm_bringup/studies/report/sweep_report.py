@@ -58,6 +58,7 @@ from ..thesis import (
     THESIS_TLAM_STIFFNESS_GAIN,
 )
 from .bounce import bounce_column, bounce_rows
+from .plots import instant_style
 
 FIGURE_KEYS = ("lever_runs", "body_types", "tlam_levels", "bounce_runs")
 
@@ -136,7 +137,8 @@ def _lever_runs_figure(runs: list[SweepRun]) -> FigureEntry:
     ax_k, ax_r = fig.subplots(1, 2)
     ok = [r for r in runs if r.ok]
     for run in ok:
-        kw = {"marker": "o", "ms": 3, "lw": 1.2, "label": run.name}
+        # the run report's rule: values at the frozen instants are markers, not a curve
+        kw = {"marker": "o", "ms": 3, "lw": 1.2, "label": run.name, **instant_style(run.t)}
         ax_k.plot(run.t, run.stiffness, **kw)
         ax_r.plot(run.t, run.damping, **kw)
     ax_k.set(xlabel="frozen instant t [s]", ylabel="lever stiffness k [N m/rad]")
@@ -272,8 +274,10 @@ def _bounce_runs(folder: Path, runs: list[SweepRun]
     for k, (run, rows) in enumerate(found):
         t, g = col(rows, "t_s"), col(rows, "critical_gearing")
         mayo = col(rows, "mayo_critical_gearing")
-        ax.semilogy(t, g, "o-", color=f"C{k % 10}", ms=3, label=run.name)
-        ax.semilogy(t, mayo, "--", color=f"C{k % 10}", lw=0.8)
+        style = instant_style(t)
+        ax.semilogy(t, g, marker="o", color=f"C{k % 10}", ms=3, label=run.name, **style)
+        ax.semilogy(t, mayo, marker="x", color=f"C{k % 10}", ms=3, lw=0.8,
+                    **({"ls": "--"} if style["ls"] == "-" else style))
         stats = (_median(list(col(rows, "static_gain_deg_per_g"))), _median(list(g)),
                  float(np.nanmin(g)) if np.isfinite(g).any() else float("nan"),
                  _median(list(col(rows, "bounce_damping_ratio"))), _median(list(mayo)))
