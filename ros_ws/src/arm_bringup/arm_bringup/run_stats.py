@@ -125,6 +125,20 @@ def _stamped_output(stage_type) -> str | None:
     return None
 
 
+def latency_pairs(pipeline, present) -> list[tuple[str, list[str], str, bool]]:
+    """(stage name, its input topics, its stamped output, whether that output is one per
+    sample) of every stage whose output and at least one input are ``present``: what a
+    stage's latency is measured between (:func:`analyse`, the report's run timing)."""
+    pairs = []
+    for entry in pipeline.entries:
+        st = entry.stage_type
+        output = _stamped_output(st)
+        inputs = [t for t in st.input_topics() if t in present]
+        if output in present and inputs:
+            pairs.append((entry.name, inputs, output, st.contract_of(output).per_sample))
+    return pairs
+
+
 class _Activations:
     """Running sum and maximum of ``/arm/muscle_activations``."""
 
@@ -161,14 +175,7 @@ def analyse(path: str | Path, pipeline: Pipeline = PIPELINE, top: int = TOP_MUSC
     ``latencies=False`` reads only what the key results need (a batch bag has none)."""
     bag = BagReader(path)
     present = {t.name for t in bag.topics}
-    pairs = []
-    for entry in pipeline.entries:
-        st = entry.stage_type
-        output = _stamped_output(st)
-        inputs = [t for t in st.input_topics() if t in present]
-        if output in present and inputs:
-            pairs.append((entry.name, inputs, output,
-                          st.contract_of(output).per_sample))
+    pairs = latency_pairs(pipeline, present)
     timed = {pipeline.input_topic} | {t for _, i, o, _ in pairs for t in (*i, o)}
     timed = timed & present if latencies else set()
     times: dict[str, dict[int, int]] = {t: {} for t in timed}

@@ -45,9 +45,9 @@ from .argtypes import (
     non_negative_float,
     positive_float,
     positive_int,
-    positive_pair,
     reflex_gains,
 )
+from .loop_options import add_loop_arguments, forward_path
 
 #: The default log of the impedance studies (relative to the checkout, as ``arm run``'s).
 DEFAULT_LOG = Path("bags") / "liverpool_collective_sample.csv"
@@ -142,9 +142,6 @@ def register(subparsers) -> None:
                     help="a run, a folder of runs, or a CSV/.mat log or input bag")
     bo.add_argument("-o", "--output", type=Path, required=True, metavar="DIR",
                     help="output directory (created if missing)")
-    bo.add_argument("--rotorcraft", default="bo105", metavar="NAME|FILE",
-                    help="bo105 (default) or lynx (Padfield 2007, App. 4B), or a YAML file of "
-                         "the same parameters (docs/bounce.md)")
     bo.add_argument("--gearing", type=positive_float, default=None, metavar="G",
                     help="nominal collective gearing [rad of blade pitch per rad of lever] "
                          "(default: 0.5)")
@@ -163,18 +160,10 @@ def register(subparsers) -> None:
                     help="with a log: process it as if the cockpit stood still (default: the "
                          "airframe's acceleration, when the log has it, is the stages' base "
                          "acceleration)")
-    bo.add_argument("--inflow", choices=("quasi-steady", "dynamic"), default="quasi-steady",
-                    help="the rotor's inflow: quasi-steady momentum (default) or one-state "
-                         "dynamic inflow (Pitt-Peters, apparent mass (8/3) rho R^3)")
-    bo.add_argument("--actuator", type=positive_pair, default=None, metavar="HZ,ZETA",
-                    help="a second-order servo-actuator on the collective (bandwidth [Hz], "
-                         "damping ratio); default none")
+    add_loop_arguments(bo)
     bo.add_argument("--reflex", type=reflex_gains, default=None, metavar="KP,KD,TAU",
                     help="add the arm with a delayed stretch reflex (length gain [-], velocity "
                          "gain [s], delay [s]) to the sensitivity table's pilots; no default")
-    bo.add_argument("--delay", type=non_negative_float, default=0.0, metavar="S",
-                    help="a transport delay on the collective command [s], exact in the "
-                         "frequency domain, a 6th-order Padé form for the roots; default 0")
     bo.set_defaults(func=cmd_bounce)
     sb = study_sub.add_parser(
         "stability", help="every linearisation term, the static stability on the lever and the "
@@ -344,10 +333,9 @@ def cmd_bounce(args: argparse.Namespace) -> int:
     if top <= gearing:
         raise BounceStudyError(f"--max-gearing {top:g} must exceed the nominal gearing "
                                f"{gearing:g}")
-    from arm_coupling.elements import Actuator, ForwardPath
     from arm_impedance.reflex import ReflexGains
 
-    path = ForwardPath(args.delay, None if args.actuator is None else Actuator(*args.actuator))
+    path = forward_path(args)
     reflex = None if args.reflex is None else ReflexGains(*args.reflex)
     runs = _bounce_runs(args)
     study = compute.run_study(runs, rotorcraft, gearing, top, pilots, args.inflow, path, reflex)

@@ -18,10 +18,9 @@ from .argtypes import (
     checked,
     domain_id,
     finite_float,
-    non_negative_float,
     positive_float,
-    positive_pair,
 )
+from .loop_options import add_loop_arguments, forward_path
 
 #: The loop's sample time [s]: the pipeline's 1 kHz.
 SAMPLE_TIME_S = 1e-3
@@ -66,15 +65,7 @@ def register(subparsers) -> None:
     p.add_argument("--domain-id", type=domain_id, default=None, metavar="N",
                    help="ROS domain (default: $ROS_DOMAIN_ID when set, else a free one, "
                         "printed at the start)")
-    p.add_argument("--rotorcraft", default="bo105", metavar="NAME|FILE",
-                   help="bo105 (default) or lynx, or a YAML file (docs/bounce.md)")
-    p.add_argument("--inflow", choices=("quasi-steady", "dynamic"), default="quasi-steady",
-                   help="the rotor's inflow (default quasi-steady)")
-    p.add_argument("--actuator", type=positive_pair, default=None, metavar="HZ,ZETA",
-                   help="a second-order servo-actuator on the collective; default none")
-    p.add_argument("--delay", type=non_negative_float, default=0.0, metavar="S",
-                   help="a transport delay on the collective command [s] (a 6th-order Padé "
-                        "form in the sampled loop); default 0")
+    add_loop_arguments(p)
     p.set_defaults(func=cmd_vehicle_loop)
 
 
@@ -82,7 +73,6 @@ def cmd_vehicle_loop(args: argparse.Namespace) -> int:
     import numpy as np
 
     from arm_coupling.discrete import DiscreteLoop
-    from arm_coupling.elements import Actuator, ForwardPath
     from arm_coupling.loop import BounceLoop
     from arm_coupling.rotorcraft import load_rotorcraft
     from arm_rostools.ros_env import DomainLease, in_domain, requested_domain
@@ -95,7 +85,7 @@ def cmd_vehicle_loop(args: argparse.Namespace) -> int:
     if args.output.exists():
         raise ArmBringupError(f"{args.output}: output already exists")
     rotorcraft = load_rotorcraft(args.rotorcraft)
-    path = ForwardPath(args.delay, None if args.actuator is None else Actuator(*args.actuator))
+    path = forward_path(args)
     t, pilot = instant_pilot(args.run, args.instant)
     if args.factor is not None:
         g_crit = BounceLoop(rotorcraft, pilot, args.inflow, path).critical_gearing()

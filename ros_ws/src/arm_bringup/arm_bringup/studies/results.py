@@ -159,6 +159,31 @@ def read_rows(path: str | Path) -> list[dict[str, str]]:
         return list(csv.DictReader(fh))
 
 
+def study_rows(path: Path, what: str, lacks: str, command: str,
+               columns: Sequence[str] = ()) -> list[dict[str, str]]:
+    """The rows a study wrote for a run's report (``path``), or none when it has not run.
+
+    ``what`` names them in an error ("the stability study's results"), ``lacks`` is the verb
+    phrase for missing columns ("the stability study's results lack"), ``command`` the verb
+    that writes them again; ``columns``: those the report reads.
+
+    Raises:
+        ReportError: The file exists but cannot be read as CSV, or lacks one of ``columns``.
+    """
+    from .errors import ReportError
+
+    if not path.is_file():
+        return []
+    try:
+        rows = read_rows(path)
+    except (OSError, UnicodeDecodeError, csv.Error) as exc:
+        raise ReportError(f"{path}: cannot read {what}: {exc}") from None
+    missing = [k for k in columns if rows and k not in rows[0]]
+    if missing:
+        raise ReportError(f"{path}: {lacks} {', '.join(missing)}: run {command} again")
+    return rows
+
+
 # ------------------------------------------------------------------------------ HTML
 @dataclass
 class FigureEntry:

@@ -5,12 +5,10 @@ cockpit standing still (:mod:`arm_bringup.studies.airframe`)."""
 
 from __future__ import annotations
 
-import csv
 from pathlib import Path
 
 from ..airframe import COLUMNS
-from ..errors import ReportError
-from ..results import airframe_csv, grid_table, read_rows
+from ..results import airframe_csv, grid_table, study_rows
 
 
 def airframe_rows(bag: Path) -> list[dict[str, str]]:
@@ -19,18 +17,8 @@ def airframe_rows(bag: Path) -> list[dict[str, str]]:
     Raises:
         ReportError: The file exists but cannot be read, or lacks a column.
     """
-    path = airframe_csv(bag)
-    if not path.is_file():
-        return []
-    try:
-        rows = read_rows(path)
-    except (OSError, UnicodeDecodeError, csv.Error) as exc:
-        raise ReportError(f"{path}: cannot read the airframe comparison: {exc}") from None
-    missing = [k for k in COLUMNS if rows and k not in rows[0]]
-    if missing:
-        raise ReportError(f"{path}: the airframe comparison lacks {', '.join(missing)}: run "
-                          "arm study airframe again")
-    return rows
+    return study_rows(airframe_csv(bag), "the airframe comparison",
+                      "the airframe comparison lacks", "arm study airframe", COLUMNS)
 
 
 def _g(text: str, digits: int = 4) -> str:

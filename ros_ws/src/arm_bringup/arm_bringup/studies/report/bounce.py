@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import csv
 import math
 from pathlib import Path
 
@@ -11,7 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ReportError
-from ..results import FigureEntry, bounce_csv, columns_text, figure, read_rows, rendered
+from ..results import FigureEntry, bounce_csv, columns_text, figure, rendered, study_rows
 from .plots import instant_style
 from .run_data import RunData
 
@@ -23,13 +22,8 @@ def bounce_rows(bag: Path) -> list[dict[str, str]]:
     Raises:
         ReportError: the file exists but cannot be read as CSV.
     """
-    path = bounce_csv(bag)
-    if not path.is_file():
-        return []
-    try:
-        return read_rows(path)
-    except (OSError, UnicodeDecodeError, csv.Error) as exc:
-        raise ReportError(f"{path}: cannot read the bounce study's results: {exc}") from None
+    return study_rows(bounce_csv(bag), "the bounce study's results",
+                      "the bounce study's results lack", "arm study bounce")
 
 
 def bounce_column(rows: list[dict[str, str]], key: str, where: Path) -> NDArray[np.float64]:

@@ -37,7 +37,7 @@ from arm_pipeline.diagnostics import StatusReport, read_status
 from arm_pipeline.errors import MessageContractError
 from arm_rostools.bags import BagDecodeError, BagMessage, BagReader
 
-from ...run_stats import Latency, _stamped_output
+from ...run_stats import Latency, _stamped_output, latency_pairs
 from ...stages import PIPELINE, Pipeline
 from ..errors import ReportError
 from .payloads import TopicPayloads, header_stamps, read_payloads
@@ -217,13 +217,7 @@ def run_timing(topics: dict[str, tuple[str, int]],
     # the stages and topics of run_stats.analyse: a topic the bag declares but has no
     # (stamped) message of gives no sample, and its stage no latency
     none = (np.zeros(0, np.int64), np.zeros(0, np.int64))
-    pairs = []
-    for entry in pipeline.entries:
-        st = entry.stage_type
-        output = _stamped_output(st)
-        ins = [t for t in st.input_topics() if t in topics]
-        if output in topics and ins:
-            pairs.append((entry.name, ins, output, st.contract_of(output).per_sample))
+    pairs = latency_pairs(pipeline, topics)
     found = [_latency(name, [by_stamp.get(t, none) for t in ins], by_stamp.get(out, none))
              for name, ins, out, _ in pairs]
     per_sample = [out for _, _, out, every in pairs if every]

@@ -5,11 +5,9 @@ co-contraction that makes the full stiffness positive."""
 
 from __future__ import annotations
 
-import csv
 from pathlib import Path
 
-from ..errors import ReportError
-from ..results import grid_table, read_rows, stability_csv
+from ..results import grid_table, stability_csv, study_rows
 
 #: The columns the table reads.
 _KEYS = ("t [s]", "k_lever_full [N m/rad]", "lowest_stiffness_full [N m/rad]",
@@ -23,18 +21,8 @@ def stability_rows(bag: Path) -> list[dict[str, str]]:
     Raises:
         ReportError: The file exists but cannot be read, or lacks a column.
     """
-    path = stability_csv(bag)
-    if not path.is_file():
-        return []
-    try:
-        rows = read_rows(path)
-    except (OSError, UnicodeDecodeError, csv.Error) as exc:
-        raise ReportError(f"{path}: cannot read the stability study's results: {exc}") from None
-    missing = [k for k in _KEYS if rows and k not in rows[0]]
-    if missing:
-        raise ReportError(f"{path}: the stability study's results lack {', '.join(missing)}: "
-                          "run arm study stability again")
-    return rows
+    return study_rows(stability_csv(bag), "the stability study's results",
+                      "the stability study's results lack", "arm study stability", _KEYS)
 
 
 def _g(text: str, digits: int = 4) -> str:
